@@ -1,0 +1,1 @@
+"""Symbolic derivations of gearrattle (sympy). ``python -m derive`` writes generated/."""

@@ -1,0 +1,1 @@
+"""gearrattle: rattling orbits of a gear pair with backlash, from eq. (14) of the paper."""
