@@ -7,7 +7,10 @@ data constants — and this writer prints it twice, with sympy's own printers:
 
 * ``<name>_numpy.py``: ``NumPyPrinter``, vectorised over parameter arrays;
 * ``<name>_mpmath.py``: ``MpmathPrinter``, which keeps rationals exact, for
-  arbitrary-precision evaluation and for ``mpmath.findroot``.
+  arbitrary-precision evaluation and for ``mpmath.findroot``;
+* ``<name>_math.py``: ``PythonCodePrinter`` on the ``math`` module, for scalar
+  inner loops (event location in the simulator), where numpy's per-call overhead
+  dominates.
 
 Output is deterministic: common subexpressions by ``cse(order='canonical')`` with
 numbered symbols, arguments in the order the family gives, no timestamps, and the
@@ -17,6 +20,7 @@ derive leaves the previous ``generated/`` intact.
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import os
 import shutil
@@ -28,7 +32,7 @@ from typing import Any, Sequence
 import sympy as sp
 from sympy.codegen.rewriting import optimize, optims_c99
 from sympy.printing.numpy import NumPyPrinter
-from sympy.printing.pycode import MpmathPrinter
+from sympy.printing.pycode import MpmathPrinter, PythonCodePrinter
 
 from .stable import phi3
 
@@ -78,9 +82,15 @@ class _Mpmath(MpmathPrinter):
         return f"mpmath.log1p({self._print(e.args[0])})"
 
 
-PRINTERS = {"numpy": _NumPy, "mpmath": _Mpmath}
+class _Math(PythonCodePrinter):
+    def _print_phi3(self, e):
+        return f"_special.phi3_float({self._print(e.args[0])})"
+
+
+PRINTERS = {"numpy": _NumPy, "mpmath": _Mpmath, "math": _Math}
 HEADERS = {
     "numpy": "import numpy\n\nfrom gearrattle import special as _special\n",
+    "math": "import math\n\nfrom gearrattle import special as _special\n",
     "mpmath": "import mpmath\n\nfrom gearrattle import special as _special\n",
 }
 
@@ -136,6 +146,8 @@ def write_tree(modules: Sequence[Module], extra: dict[str, str], out: Path) -> N
     """Write every module in both flavours plus ``extra`` text files, atomically into ``out``."""
     out = Path(out).resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
+    lock = open(out.parent / f".{out.name}.lock", "w")
+    fcntl.flock(lock, fcntl.LOCK_EX)  # two derives at once must not interleave the swap
     tmp = Path(tempfile.mkdtemp(prefix=".generated-", dir=out.parent))
     try:
         names = []
@@ -164,3 +176,5 @@ def write_tree(modules: Sequence[Module], extra: dict[str, str], out: Path) -> N
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+    finally:
+        lock.close()

@@ -119,7 +119,8 @@ def build() -> Build:
     b = Build()
     mod = Module("p10_impact", "P(m,1,0) orbits, impacting model: paper section 6.1", "p10_impact.py")
     mod.constants.update(FAMILY="P10", MODEL="impact", UNKNOWNS=("phi", "v"), ORDER=ORDER,
-                         LEG_REGIMES=("freeplay",), PHASES=("in", "out"))
+                         LEG_REGIMES=("freeplay",), PHASES=("in", "out"),
+                         SCALED_ARGS=("epsilon1", "m"), PARITY_SPLIT=False)
     R = ITINERARY.residuals
     b.heading("P(m,1,0), impacting model (section 6.1)")
     mod.add("residuals", [phi, v] + PARAMS, [cancellation_free(r, {delta}) for r in R],

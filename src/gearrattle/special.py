@@ -45,3 +45,16 @@ def mp_phi3(a):
             acc += term
         return acc
     return (mpmath.exp(a) - 1 - a - a * a / 2) / a**3
+
+
+_TAYLOR_F = [float(c) for c in _TAYLOR[::-1]]
+
+
+def phi3_float(a: float) -> float:
+    """φ₃ for a Python float, without numpy's per-call overhead (simulator inner loop)."""
+    if abs(a) < _CUT:
+        acc = 0.0
+        for c in _TAYLOR_F:
+            acc = acc * a + c
+        return acc
+    return (math.expm1(a) - a - a * a / 2) / (a * a * a)

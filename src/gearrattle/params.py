@@ -1,0 +1,115 @@
+"""Parameters of eq. (14) and the physical quantities they come from (eqs. 3, 9, 13)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+from .errors import GearRattleError
+
+#: The paper's Fig. 17 parameters: the default everywhere.
+FIG17 = dict(delta=0.5e-4, eps=1e-4, beta=6e-4, kappa=1e8)
+
+
+def positive(name: str, value, *, allow_none: bool = False) -> float | None:
+    """``value`` as a finite positive float, or GearRattleError naming ``name``."""
+    if value is None and allow_none:
+        return None
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise GearRattleError(f"{name} must be a number > 0 (got {value!r})") from None
+    if not math.isfinite(x) or x <= 0:
+        raise GearRattleError(f"{name} must be a finite number > 0 (got {value!r})")
+    return x
+
+
+def whole(name: str, value, lo: int = 1, hi: int = 64) -> int:
+    try:
+        n = int(value)
+    except (TypeError, ValueError):
+        raise GearRattleError(f"{name} must be a whole number in [{lo}, {hi}] (got {value!r})") from None
+    if n != float(value) or not lo <= n <= hi:
+        raise GearRattleError(f"{name} must be a whole number in [{lo}, {hi}] (got {value!r})")
+    return n
+
+
+@dataclass(frozen=True)
+class Params:
+    """(δ, ε, β, κ) of eq. (14); κ = None is the impacting model (κ → ∞, restitution 1)."""
+
+    delta: float
+    eps: float
+    beta: float
+    kappa: float | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "delta", positive("delta", self.delta))
+        object.__setattr__(self, "eps", positive("eps", self.eps))
+        object.__setattr__(self, "beta", positive("beta", self.beta))
+        object.__setattr__(self, "kappa", positive("kappa", self.kappa, allow_none=True))
+
+    @property
+    def model(self) -> str:
+        return "impact" if self.kappa is None else "pwl"
+
+    def regime_warnings(self) -> list[str]:
+        """Where the asymptotics of sections 4-7 do not apply, say so (they still run)."""
+        w = []
+        d, e, b, k = self.delta, self.eps, self.beta, self.kappa
+        if e >= 4 * math.pi * d:
+            w.append(f"eps = {e:g} ≥ 4πδ = {4 * math.pi * d:g}: the forcing changes sign (eq. 23 fails); "
+                     "the paper's analysis assumes ε < 4πδ and turning points may lie in the freeplay region")
+        if d >= 0.05:
+            w.append(f"delta = {d:g} is not small: δ-expansions (eq. 36) are outside their regime (δ ≪ 1)")
+        for name, x in (("eps", e), ("beta", b)):
+            ratio = x / d
+            if not 1e-2 <= ratio <= 1e2:
+                w.append(f"{name}/delta = {ratio:.3g}: the scaling δ ~ β ~ ε (eq. 24) is far off; "
+                         "expansions may be inaccurate (exact solves still apply)")
+        if k is not None:
+            k1 = k * d * d
+            if not 1e-2 <= k1 <= 1e4:
+                w.append(f"kappa·delta² = {k1:.3g}: the scaling κ ~ 1/δ² (eq. 25) is far off")
+        return w
+
+    def scaled(self) -> dict:
+        """The O(1) parameters of eqs. (26)-(28): β₁ = β/δ, ε₁ = ε/δ, κ₁ = κδ²."""
+        out = dict(epsilon1=self.eps / self.delta, beta1=self.beta / self.delta)
+        if self.kappa is not None:
+            out["kappa1"] = self.kappa * self.delta**2
+        return out
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def from_physical(*, inertia, damping, stiffness, radius, speed, ecc_x, ecc_y, ecc_phase, backlash) -> dict:
+    """Non-dimensional parameters from a gear pair, eqs. (3), (9), (13).
+
+    Units: inertia I of each shaft assembly [kg·m²]; damping c [N·m·s/rad]; mesh
+    stiffness k [N/rad of relative rotation]; pitch radius r [m]; gross rotation
+    rate Ω [rev/s]; eccentricities ε_X, ε_Y [rad of relative rotation, non-dimensional];
+    phase ζ between them [rad]; backlash β [rad of relative rotation].
+    """
+    I = positive("inertia", inertia)
+    c = positive("damping", damping)
+    k = positive("stiffness", stiffness)
+    r = positive("radius", radius)
+    om = positive("speed", speed)
+    for name, val in (("ecc_x", ecc_x), ("ecc_y", ecc_y)):
+        if not (isinstance(val, (int, float)) and math.isfinite(val) and val >= 0):
+            raise GearRattleError(f"{name} must be a finite number ≥ 0 (got {val!r})")
+    try:
+        zeta = float(ecc_phase)
+    except (TypeError, ValueError):
+        raise GearRattleError(f"ecc_phase must be an angle in radians (got {ecc_phase!r})") from None
+    if not math.isfinite(zeta):
+        raise GearRattleError(f"ecc_phase must be a finite angle in radians (got {ecc_phase!r})")
+    b = positive("backlash", backlash)
+    eps = math.sqrt(max(ecc_x**2 + ecc_y**2 - 2 * ecc_x * ecc_y * math.cos(zeta), 0.0))  # eq. (3)
+    if eps == 0:
+        raise GearRattleError("the effective eccentricity of eq. (3) is 0: no forcing, nothing rattles "
+                              "(ecc_x, ecc_y > 0 and not cancelling)")
+    return dict(delta=c / (om * I), kappa=r * k / (om**2 * I), eps=eps, beta=b,  # eq. (13)
+                drive_torque=4 * math.pi * c * om)  # eq. (9)
