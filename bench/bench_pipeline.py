@@ -1,0 +1,83 @@
+"""Issue-2 benchmarks: derive time, expansion throughput, exact solve, CLI start-up."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _wall(cmd, repeat=1):
+    best = float("inf")
+    for _ in range(repeat):
+        t = time.perf_counter()
+        subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True)
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def run() -> list[dict]:
+    rows = []
+    py = sys.executable
+    null = _wall([py, "-c", "pass"], 3)
+    with tempfile.TemporaryDirectory() as tmp:
+        cold = _wall([py, "-m", "derive", "--out", f"{tmp}/g"])
+        warm = _wall([py, "-m", "derive", "--out", f"{tmp}/g"], 3)
+    rows.append(dict(name="make derive, cold (s)", value=cold, unit="s", baseline=60.0, ratio=cold / 60.0,
+                     target="< 60 s (ratio < 1)"))
+    rows.append(dict(name="make derive, nothing changed (s)", value=warm, unit="s", baseline=1.0, ratio=warm / 1.0,
+                     target="< 1 s (ratio < 1)"))
+
+    # Throughput: asymptotic φ (eq. 66 to δ⁴) and the grazing line (eqs. 70-71) over 10⁶ points.
+    from gearrattle.generated import p10_impact_numpy as N
+    rng = np.random.default_rng(0)
+    n = 10**6
+    d = rng.uniform(1e-5, 1e-3, n)
+    e = d * rng.uniform(0.5, 5, n)
+    t = time.perf_counter()
+    cs = N.phi_out_coeffs(e / d, 3)
+    phi = sum(c * d**k for k, c in enumerate(cs))
+    gb = N.graze_beta_out_odd_coeffs(e / d, 3)
+    beta_g = sum(c * d**k for k, c in enumerate(gb))
+    dt = time.perf_counter() - t
+    assert np.isfinite(phi).all() and np.isfinite(beta_g).all()
+    rate = n / dt
+    import sympy as sp
+    from derive import p10_impact as F
+    ex = F.expansions()
+    expr = sum(F.coefficients(ex["out"], "phi")[k] * F.delta**k for k in range(F.ORDER + 1))
+    k = 200
+    t = time.perf_counter()
+    for i in range(k):
+        expr.subs({F.eps1: float(e[i] / d[i]), F.m: 3, F.delta: float(d[i])}).evalf()
+    base_rate = k / (time.perf_counter() - t)
+    rows.append(dict(name="expansion + graze line, points/s (numpy, 1e6)", value=rate, unit="/s",
+                     baseline=base_rate, ratio=rate / base_rate, target="≥ 1e7 points/s"))
+
+    # One exact 50-digit orbit solve.
+    from gearrattle import families
+    from gearrattle.orbits import solve_exact
+    from gearrattle.params import Params
+    fam = families.get("P10", "impact")
+    p = Params(5e-5, 1e-4, 6e-4)
+    solve_exact(fam, 2, "out", p, digits=50)
+    t = time.perf_counter()
+    for _ in range(20):
+        solve_exact(fam, 2, "out", p, digits=50)
+    solve = (time.perf_counter() - t) / 20
+    rows.append(dict(name="exact P(2,1,0) solve at 50 digits (ms)", value=solve * 1e3, unit="ms", baseline=50.0,
+                     ratio=solve * 1e3 / 50.0, target="< 50 ms (ratio < 1)"))
+
+    start = _wall([py, "-m", "gearrattle.cli", "--help"], 5)
+    rows.append(dict(name="gearrattle --help start-up (s)", value=start, unit="s", baseline=null,
+                     ratio=start / null, target="< 0.3 s"))
+    orbits_run = _wall([py, "-m", "gearrattle.cli", "orbits", "--json"], 3)
+    rows.append(dict(name="gearrattle orbits (Fig. 17) wall (s)", value=orbits_run, unit="s", baseline=null,
+                     ratio=orbits_run / null, target="(informational)"))
+    return rows

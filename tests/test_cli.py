@@ -1,0 +1,78 @@
+"""The command line: defaults run, --json parses, every bad input exits 2 with one clear line."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "gearrattle.cli", *args], capture_output=True, text=True)
+
+
+def test_default_run_is_fig17_orbits():
+    r = run()
+    assert r.returncode == 0, r.stderr
+    assert "δ = 5e-05, ε = 0.0001, β = 0.0006" in r.stdout
+    assert "P(3,1,0)" in r.stdout and "P(4,1,0)" not in r.stdout
+
+
+def test_orbits_json_schema():
+    r = run("orbits", "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert set(d) == {"params", "silent", "orbits"}
+    o = d["orbits"][0]
+    for key in ("type", "m", "phase", "model", "phi", "v", "multipliers", "stable", "method", "verified"):
+        assert key in o
+    assert o["method"] == "asymptotic" and o["verified"] is True
+    r2 = run("orbits", "--json")
+    assert r2.stdout == r.stdout  # deterministic
+
+
+def test_exact_orbits_and_locate_json():
+    r = run("orbits", "--exact", "--digits", "40", "--json", "--m-max", "2")
+    assert r.returncode == 0 and all(o["method"] == "exact" for o in json.loads(r.stdout)["orbits"])
+    r = run("locate", "--m", "2", "--event", "fold", "--delta", "5e-5", "--beta", "6e-4", "--json")
+    d = json.loads(r.stdout)
+    assert "eps" in d and d["eps"] == pytest.approx(2 * 3.141592653589793**2 * 4 * 25e-10 / 3, rel=1e-6)
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["orbits", "--delta", "-1"], "--delta must be a finite number > 0"),
+    (["orbits", "--eps", "abc"], "--eps must be a number"),
+    (["orbits", "--beta", "nan"], "--beta must be a finite number"),
+    (["orbits", "--kappa", "inf"], "--kappa must be a finite number"),
+    (["orbits", "--m-max", "0"], "--m-max must be a whole number in [1, 64]"),
+    (["orbits", "--digits", "5", "--exact"], "--digits must be a whole number in [15, 1000]"),
+    (["locate", "--family", "P99", "--delta", "1e-3", "--beta", "1e-2"], "family must be P10"),
+    (["locate", "--delta", "1e-3"], "give exactly two of --delta, --eps, --beta"),
+    (["locate", "--delta", "1e-3", "--eps", "1e-3", "--beta", "1e-3"], "give exactly two"),
+    (["locate", "--event", "fold", "--delta", "1e-3", "--eps", "1e-6"], "β does not enter the fold"),
+    (["locate", "--event", "pd", "--delta", "1e-3", "--beta", "1e-2"], "no period doubling while ε < 4πδ"),
+    (["loci", "--m", "-2"], "--m must be a whole number"),
+    (["check", "--deltas", "1e-3", "2e-3"], "at least 3 values"),
+    (["design", "--inertia", "1", "--damping", "1", "--stiffness", "1", "--radius", "1", "--speed", "1",
+      "--ecc-x", "0", "--ecc-y", "0", "--backlash", "1"], "effective eccentricity"),
+    (["nonsense"], "invalid choice"),
+])
+def test_bad_input_exits_2_without_traceback(args, needle):
+    r = run(*args)
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    assert needle in r.stderr
+    assert "Traceback" not in r.stderr
+
+
+def test_help_teaches():
+    r = run("--help")
+    assert r.returncode == 0 and "y'' + δy' + 2B(y, β, κ)" in r.stdout
+    for cmd in ("orbits", "locate", "loci", "check", "design", "errata", "silent"):
+        assert cmd in r.stdout
+
+
+def test_errata_lists_the_typos():
+    r = run("errata")
+    assert r.returncode == 0
+    for eq in ("(17)", "(70) m odd", "π³ should be π²"):
+        assert eq in r.stdout
