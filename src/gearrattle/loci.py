@@ -87,8 +87,9 @@ def asymptotic_line(fam, m, phase, event, beta, deltas):
     g = lambda e: asymptotic_condition(fam, m, phase, event, deltas, e, beta)
     # ε = ε₁δ with ε₁ = O(1) is where the ε ~ δ expansions hold (eq. 27): search there;
     # the fold lives at ε ~ δ² (eq. 68).
+    # Near ε₁ = 4π the expansions have poles (the regime ends there, eq. 23): stop short.
     lo = (1e-12 if event == "fold" else 1e-3) * deltas
-    return solve_free(g, lo, 4 * math.pi * deltas * (1 - 1e-9))
+    return solve_free(g, lo, 0.97 * 4 * math.pi * deltas)
 
 
 # -- exact points ------------------------------------------------------------------
