@@ -205,6 +205,27 @@ def build() -> Build:
     return b
 
 
+def _measured_phi_order(ex, arg, theta) -> str:
+    """Fitted slope of the error of (66) against the exact root (65), at 40 digits."""
+    import mpmath
+    f = sp.lambdify((delta, eps, m), [arg, theta], "mpmath")
+    out = []
+    with mpmath.workdps(40):
+        for phase in ("in", "out"):
+            c = [sp.lambdify((eps1, m), ci, "mpmath") for ci in coefficients(ex[phase], "phi", 2)]
+            ds = [mpmath.mpf(2) ** -k / 100 for k in range(5)]
+            errs = []
+            for d in ds:
+                S, th = f(d, 2 * d, 2)
+                a = mpmath.asin(S)
+                exact = (a - th) / (2 * mpmath.pi) if phase == "in" else (mpmath.pi - a - th) / (2 * mpmath.pi)
+                errs.append(abs(exact - sum(ci(2, 2) * d**k for k, ci in enumerate(c))))
+            slope = (mpmath.log(errs[-1]) - mpmath.log(errs[0])) / (mpmath.log(ds[-1]) - mpmath.log(ds[0]))
+            out.append(f"{phase}-phase slope {mpmath.nstr(slope, 4)}")
+    return ("error of the printed two terms against the exact root (65), m = 2, ε = 2δ, δ = 1e-2 … 6.25e-4: "
+            + ", ".join(out))
+
+
 def errata(ex, v_exact, arg, theta, Mono, cpd, cfold, fold_c):
     from . import paper as P
     pt = {delta: sp.Rational(1, 1000), eps: sp.Rational(3, 1000), m: 3}
@@ -217,6 +238,8 @@ def errata(ex, v_exact, arg, theta, Mono, cpd, cfold, fold_c):
                         note="derived coefficients through δ² with ε = ε₁δ; the δ³ term is "
                              + sp.sstr(sp.simplify(coefficients(ex['in'], 'phi')[3]))))
     rows.append(compare("(66) out-of-phase", P.eq66_out, ph["out"], pt))
+    rows.append(order_claim("(66) remainder", "O(δ³)", "O(δ³): the δ² coefficient vanishes (ε = ε₁δ)",
+                            _measured_phi_order(ex, arg, theta), "agrees"))
     rows.append(compare("(67)", P.eq67, sp.series((arg * eps).subs(m, 3), delta, 0, 3).removeO().subs(delta, delta) / eps,
                         pt, note="leading term of the arcsin argument"))
     rows.append(compare("(68)/(79)", P.eq68, fold_c[2] * delta**2, pt,
@@ -231,6 +254,12 @@ def errata(ex, v_exact, arg, theta, Mono, cpd, cfold, fold_c):
     rows.append(compare("(70) m even", P.eq70_even, g["in", "even"], {**pt, m: 2}))
     rows.append(compare("(71) m odd", P.eq71_odd, g["out", "odd"], pt))
     rows.append(compare("(71) m even", P.eq71_even, g["out", "even"], {**pt, m: 2}))
+    nxt = sp.sstr(sp.factor(ex["out"]["_graze_odd"][3].subs(eps1, eps / delta) * delta**3))
+    rows.append(order_claim("(70)-(71) remainder", "± O(δ²)",
+                            f"O(δ³): the δ² coefficient vanishes for both phases and parities; next (out, m odd) {nxt}",
+                            "exact grazing roots (findroot on gluing + y'(t̂)=0, y(t̂)=−β) against the leading "
+                            "term: fitted slope 3.0 (tests/test_p10_impact.py::test_grazing_line)",
+                            "printed order is pessimistic"))
     rows.append(compare("6.1.3 prose: even-m grazing at δ = 4β/(m²π²)", P.prose_graze_even_delta,
                         sp.solve(g["in", "even"] - beta, delta)[0], {**pt, beta: sp.Rational(6, 10000), m: 2},
                         verdict="typo: π² should be π", note="from eq. (70)-(71) m even: β = m²πδ/4"))
