@@ -208,6 +208,42 @@ def cmd_design(a):
     return 0
 
 
+def cmd_compare(a):
+    """PWL and impacting orbits side by side: the equivalence claims (104)-(108)."""
+    from .orbits import orbits
+    from .params import Params
+    pw = Params(a.delta, a.eps, a.beta, a.kappa)
+    im = Params(a.delta, a.eps, a.beta, None)
+    _warn(pw)
+    P = {(o.m, o.phase): o for o in orbits(pw, a.m, exact=True, family=a.family) if o.m == a.m}
+    I = {(o.m, o.phase): o for o in orbits(im, a.m, exact=True, family=a.family) if o.m == a.m}
+    rows = []
+    for key in sorted(set(P) | set(I)):
+        p, i = P.get(key), I.get(key)
+        row = {"m": key[0], "phase": key[1], "pwl": p.as_json() if p else None, "impact": i.as_json() if i else None}
+        if p and i and a.family == "P10":
+            x, y = p.values, i.values
+            row["differences"] = {
+                "va - vb": {"value": x["va"] - x["vb"], "predicted": "O(δ³), eq. (104)"},
+                "va - v_imp": {"value": x["va"] - y["v"], "predicted": "→ 0 as κ → ∞, eq. (105); O(δ²) at κ = κ₁/δ²"},
+                "phi + sigma/2 - phi_imp": {"value": x["phi"] + x["sigma"] / 2 - y["phi"],
+                                            "predicted": "O(δ²), eqs. (106)-(107)"},
+                "sigma": {"value": x["sigma"], "predicted": "→ 0 as κ → ∞, eq. (108); π/√(2κ) to leading order"},
+            }
+        rows.append(row)
+    if a.json:
+        _json_out({"params": pw.as_dict(), "rows": rows})
+        return 0
+    print(f"{a.family} m = {a.m}: PWL (κ = {a.kappa:g}) against impacting model, δ = {a.delta:g}, "
+          f"ε = {a.eps:g}, β = {a.beta:g} (exact roots)")
+    for row in rows:
+        print(f"  {row['phase']}-phase: PWL {'found' if row['pwl'] else 'absent'}, impacting "
+              f"{'found' if row['impact'] else 'absent'}")
+        for name, d in row.get("differences", {}).items():
+            print(f"    {name:26s} = {d['value']:+.6e}   predicted {d['predicted']}")
+    return 0
+
+
 def cmd_errata(a):
     from importlib.resources import files
     text = (files("gearrattle.generated") / "ERRATA.md").read_text()
@@ -295,6 +331,13 @@ def build_parser():
     p.add_argument("--m-max", type=_whole("--m-max", 1, 64), default=4)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_design)
+
+    p = sub.add_parser("compare", help="PWL and impacting orbits side by side, with predicted differences")
+    p.add_argument("--family", type=_family, default="P10")
+    p.add_argument("--m", type=_whole("--m", 1, 64), default=1)
+    _params_args(p, kappa_default=FIG17["kappa"])
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser("errata", help="the paper's printed formulas set against the derivation")
     p.add_argument("--json", action="store_true")

@@ -221,21 +221,29 @@ def loci(family: str, m: int, beta: float, *, kappa=None, exact=False, deltas=No
             except GearRattleError as exc:
                 out.append({"event": event, "phase": phase, "note": str(exc), "points": []})
                 continue
+            line_d = deltas
+            fin = np.flatnonzero(np.isfinite(eps))
+            if len(fin) and len(fin) < 40:
+                # Grazing lines live in a narrow band of δ: resample it.
+                lo = deltas[max(fin[0] - 1, 0)]
+                hi = deltas[min(fin[-1] + 1, len(deltas) - 1)]
+                line_d = np.geomspace(lo, hi, 60)
+                eps = asymptotic_line(fam, m, phase, event, beta, line_d)
             line = {"event": event, "phase": phase if event != "fold" else "both", "method": "asymptotic",
-                    "delta": deltas.tolist(), "eps": eps.tolist(), "x": eps.tolist(),
-                    "y": (4 * math.pi * deltas - eps).tolist()}
+                    "delta": line_d.tolist(), "eps": eps.tolist(), "x": eps.tolist(),
+                    "y": (4 * math.pi * line_d - eps).tolist()}
             out.append(line)
             if exact:
                 ex = []
                 # Exact points on a subsample of where the asymptotic line exists.
                 keep = np.flatnonzero(np.isfinite(eps))
                 keep = set(keep[np.linspace(0, len(keep) - 1, min(len(keep), 24)).astype(int)].tolist()) if len(keep) else set()
-                for i, (d, e) in enumerate(zip(deltas, eps)):
+                for i, (d, e) in enumerate(zip(line_d, eps)):
                     if i not in keep:
                         ex.append(math.nan)
                         continue
                     if progress:
-                        progress(f"loci: exact {event} {phase} {i + 1}/{len(deltas)}")
+                        progress(f"loci: exact {event} {phase} {i + 1}/{len(line_d)}")
                     if not math.isfinite(e):
                         ex.append(math.nan)
                         continue
@@ -245,6 +253,6 @@ def loci(family: str, m: int, beta: float, *, kappa=None, exact=False, deltas=No
                     except GearRattleError:
                         ex.append(math.nan)
                 ex = np.array(ex)
-                out.append({"event": event, "phase": line["phase"], "method": "exact", "delta": deltas.tolist(),
-                            "eps": ex.tolist(), "x": ex.tolist(), "y": (4 * math.pi * deltas - ex).tolist()})
+                out.append({"event": event, "phase": line["phase"], "method": "exact", "delta": line_d.tolist(),
+                            "eps": ex.tolist(), "x": ex.tolist(), "y": (4 * math.pi * line_d - ex).tolist()})
     return out
