@@ -221,6 +221,8 @@ def build():
                 else "Flow Jacobian Φ₂(s) row-major, eq. (47) in real form")
         b.formula(f"{regime} particular solution", "y_p(t)", f.particular[0])
         b.formula(f"{regime} flow Jacobian", r"\Phi(s)", f.jacobian)
+        mod.add(f"{regime}_particular", [t, delta, eps] + ([] if regime == "freeplay" else [beta, kappa]),
+                f.particular, f"X_p(t) = (y_p, y_p') of the {regime} regime: eq. (30) for contact.")
     for side, name in ((1, "plus"), (-1, "minus")):
         D, (tin, vin) = impact_saltation(side)
         mod.add(f"impact_saltation_{name}", [tin, vin, delta, eps], D,

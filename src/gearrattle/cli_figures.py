@@ -7,7 +7,6 @@ import time
 
 
 def add_parser(sub):
-    from .figures import FIGURES  # noqa: F401  (names only; matplotlib loads on use)
     p = sub.add_parser("figure", help="draw the paper's figures (fig9, fig10, fig13, fig14, fig15, fig17, all)",
                        description="Figures from the runtime's own data: two-parameter diagrams with exact "
                        "loci over asymptotic lines, the stable-orbit count of Fig. 15, and Fig. 17's "

@@ -135,7 +135,7 @@ def fig17_data(periods=3, progress=None):
     """Coexisting stable orbits at the Fig. 17 parameters, each simulated from its analytic orbit."""
     from .orbits import orbits
     from .params import Params
-    from .simulate import simulate
+    from .simulation import simulate
 
     kappa = FIG17["kappa"] if families.available() and any(f.model == "pwl" for f in families.available()) else None
     p = Params(FIG17["delta"], FIG17["eps"], FIG17["beta"], kappa)

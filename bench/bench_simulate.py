@@ -1,0 +1,119 @@
+"""Benchmarks of the event-driven simulator (issue 5), against baselines measured here.
+
+Targets: ≥ 300× faster than scipy ``solve_ivp`` (DOP853, terminal events, restart in
+each regime) on the Fig. 17 run of 200 periods from y = 0, y' = 2πδ, at ≤ 1e-12 error
+against the 30-digit reference; batch ≥ 1e6 boundary events/s over 10⁴ trajectories.
+scipy is used here only, as the baseline — never from src/.
+
+    .venv/bin/python -c "from bench.bench_simulate import run; import json; print(json.dumps(run(), indent=1))"
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+
+import numpy as np
+
+from gearrattle.simulation import simulate, simulate_batch
+
+D, E, B, K = 5e-5, 1e-4, 6e-4, 1e8
+V0 = 2 * math.pi * D
+PERIODS = 200
+SCIPY_TOL = 1e-12  # rtol; atol = 1e-15 (state scale ~1e-4)
+
+
+def _scipy_run(kappa, T=PERIODS, rtol=SCIPY_TOL, atol=1e-15):
+    """The issue's baseline: DOP853 with terminal events, restarted in each regime."""
+    from scipy.integrate import solve_ivp
+
+    c4, tp = 4 * math.pi * D, 2 * math.pi
+
+    def rhs_for(reg):
+        k2 = 0.0 if reg == 0 else 2 * kappa
+        off = 0.0 if reg == 0 else (B if reg > 0 else -B)
+        return lambda t, X: (X[1], c4 + E * math.cos(tp * t) - D * X[1] - k2 * (X[0] - off))
+
+    t, X, reg, nev = 0.0, [0.0, V0], 0, 0
+    while t < T:
+        if reg == 0:
+            ep = lambda t, X: X[0] - B  # noqa: E731
+            em = lambda t, X: X[0] + B  # noqa: E731
+            ep.terminal = em.terminal = True
+            ep.direction, em.direction = 1, -1
+            evs = [ep, em]
+        else:
+            sg = reg
+            ex = lambda t, X, sg=sg: X[0] - sg * B  # noqa: E731
+            ex.terminal, ex.direction = True, -sg
+            evs = [ex]
+        sol = solve_ivp(rhs_for(reg), (t, T), X, method="DOP853", rtol=rtol, atol=atol,
+                        events=evs, max_step=(math.pi / math.sqrt(2 * kappa) / 4 if reg else np.inf))
+        t, X = sol.t[-1], list(sol.y[:, -1])
+        if sol.status == 1:
+            nev += 1
+            if reg == 0:
+                side = 1 if len(sol.t_events[0]) else -1
+                X[0] = side * B
+                if kappa is None:
+                    X[1] = -X[1]
+                else:
+                    reg = side
+            else:
+                X[0], reg = reg * B, 0
+    return (t, X[0], X[1]), nev
+
+
+def _best(fn, repeat=5, number=1):
+    best = math.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(number):
+            out = fn()
+        best = min(best, (time.perf_counter() - t0) / number)
+    return best, out
+
+
+def _err(final, ref):
+    dy = abs(float(final[1]) - float(ref[1])) / B
+    dv = abs(float(final[2]) - float(ref[2])) / abs(float(ref[2]))
+    return max(dy, dv)
+
+
+def run() -> list[dict]:
+    rows = []
+    for label, kappa in (("pwl", K), ("impacting", None)):
+        ref = simulate(D, E, B, kappa, y0=0.0, v0=V0, periods=PERIODS, precision=30).final
+        t_ours, tr = _best(lambda: simulate(D, E, B, kappa, y0=0.0, v0=V0, periods=PERIODS),
+                           repeat=7, number=10)
+        # The impacting baseline has no stiffness: the event is the wall itself.
+        t_sc, (sc_final, _) = _best(lambda: _scipy_run(kappa if kappa else None), repeat=3)
+        e_ours, e_sc = _err(tr.final, ref), _err(sc_final, ref)
+        ratio = t_sc / t_ours
+        rows += [
+            dict(name=f"simulate_{label}_fig17_200p_time", value=t_ours, unit="s",
+                 baseline=t_sc, ratio=ratio, target=">= 300x faster than scipy DOP853"),
+            dict(name=f"simulate_{label}_fig17_200p_error", value=e_ours, unit="rel",
+                 baseline=e_sc, ratio=(e_sc / e_ours if e_ours else math.inf), target="<= 1e-12"),
+        ]
+    rng = np.random.default_rng(0)
+    N = 10_000
+    y0 = rng.uniform(-B, B, N)
+    v0 = rng.uniform(-1e-3, 1e-3, N)
+    workers = min(2, os.cpu_count() or 1)
+    for label, kappa in (("pwl", K), ("impacting", None)):
+        for w in sorted({1, workers}):
+            t_b, br = _best(lambda: simulate_batch(D, E, B, kappa, y0=y0, v0=v0, periods=50,
+                                                   workers=w), repeat=2)
+            evs = br.n_events.sum() / t_b
+            rows.append(dict(name=f"batch_{label}_1e4_traj_events_per_s_workers{w}", value=evs,
+                             unit="events/s", baseline=1e6, ratio=evs / 1e6,
+                             target=">= 1e6 events/s on 2 cores"))
+    return rows
+
+
+if __name__ == "__main__":  # pragma: no cover
+    import json
+
+    print(json.dumps(run(), indent=1))

@@ -1,0 +1,200 @@
+"""Event-driven simulation of eq. (14): accuracy, certificates, classifier, batch mode."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gearrattle.errors import GearRattleError
+from gearrattle.generated import model_math as M
+from gearrattle.simulation import (
+    CONTACT_MINUS,
+    CONTACT_PLUS,
+    FREEPLAY,
+    Trajectory,
+    classify,
+    simulate,
+    simulate_batch,
+)
+
+# Fig. 17 parameters (Sec. 8) and its start y = 0, y' = 2πδ.
+D, E, B, K = 5e-5, 1e-4, 6e-4, 1e8
+V0 = 2 * math.pi * D
+
+
+def _rel_state_error(tr, ref):
+    """(|Δy|/β, |Δy'|/|y'|): y is a displacement inside [−β, β], so β is its scale."""
+    dy = abs(float(tr.final[1]) - float(ref.final[1])) / B
+    dv = abs(float(tr.final[2]) - float(ref.final[2])) / abs(float(ref.final[2]))
+    return dy, dv
+
+
+@pytest.fixture(scope="module")
+def fig17_pwl():
+    return simulate(D, E, B, K, y0=0.0, v0=V0, periods=200), \
+        simulate(D, E, B, K, y0=0.0, v0=V0, periods=200, precision=30)
+
+
+@pytest.fixture(scope="module")
+def fig17_impact():
+    return simulate(D, E, B, None, y0=0.0, v0=V0, periods=200), \
+        simulate(D, E, B, None, y0=0.0, v0=V0, periods=200, precision=30)
+
+
+@pytest.mark.parametrize("which", ["fig17_pwl", "fig17_impact"])
+def test_final_state_matches_30_digit_reference(which, request):
+    tr, ref = request.getfixturevalue(which)
+    assert tr.status == ref.status == "ok"
+    assert float(tr.final[0]) == 200.0
+    assert len(tr.events) == len(ref.events)
+    assert [(k, s) for _, k, s, _ in tr.events] == [(k, s) for _, k, s, _ in ref.events]
+    dy, dv = _rel_state_error(tr, ref)
+    assert dy <= 1e-12 and dv <= 1e-12, (dy, dv)
+    # Event times agree to ~1e-12 too (absolute, t ≤ 200).
+    assert max(abs(float(a[0]) - float(b[0])) for a, b in zip(tr.events, ref.events)) < 1e-10
+
+
+def test_pwl_itinerary_alternates_and_contacts_last_contact_time(fig17_pwl):
+    tr, _ = fig17_pwl
+    kinds = [k for _, k, _, _ in tr.events]
+    assert kinds[::2] == ["contact_entry"] * len(kinds[::2])
+    assert kinds[1::2] == ["contact_exit"] * len(kinds[1::2])
+    tc = M.contact_time(D, K)  # eq. (34): ≈ π/√(2κ) ≈ 2.2e-4
+    durs = [float(b[0]) - float(a[0]) for a, b in zip(tr.events[::2], tr.events[1::2])]
+    assert all(abs(x - tc) < 1e-3 * tc for x in durs)
+    # Exit velocity ≈ −entry velocity × restitution of eq. (35).
+    for a, b in zip(tr.events[::2], tr.events[1::2]):
+        assert abs(b[3] / a[3] + 1) < 1e-4
+
+
+def test_no_crossing_stepped_over_dense_check(fig17_pwl):
+    """Sample every leg densely: each stays in its own region (no missed crossing)."""
+    tr, _ = fig17_pwl
+    eng = tr._engine
+    legs = tr.legs
+    for i, (tg, reg, y, v, base, tau) in enumerate(legs[:40]):
+        t_next = legs[i + 1][0] if i + 1 < len(legs) else tr.final[0]
+        ss = np.linspace(0, t_next - tg, 400)[1:-1]
+        for s in ss:
+            yy, _ = eng._state(reg, tau, s, y, v)
+            if reg == FREEPLAY:
+                assert abs(yy) <= B * (1 + 1e-12)
+            elif reg == CONTACT_PLUS:
+                assert yy >= B * (1 - 1e-12)
+            elif reg == CONTACT_MINUS:
+                assert yy <= -B * (1 - 1e-12)
+
+
+def test_near_grazing_contact_is_not_missed():
+    """A freeplay leg that reaches +β with a tiny velocity (a near-graze)."""
+    # Start just below +β moving up very slowly: y'' > 0 so it must cross.
+    tr = simulate(D, E, B, K, y0=B - 1e-13, v0=1e-12, periods=0.5)
+    assert tr.events and tr.events[0][1] == "contact_entry"
+    assert tr.events[0][0] < 1e-4
+    # Moving away from −β after a touch: crosses nothing on the way up for a while.
+    tr = simulate(D, E, B, None, y0=-B, v0=1e-9, periods=0.5)
+    assert all(k == "impact" for _, k, _, _ in tr.events)
+
+
+def test_silent_solution_stays_silent():
+    """Start on the permanent-contact sinusoid of Sec. 3 (eqs. 19-21, Fig. 17 caption)."""
+    off = M.silent_offset(D, K)  # 2πδ/κ
+    amp = M.silent_amplitude(D, E, K)  # |G(2πi)|
+    phi = math.atan2(2 * math.pi * D, 2 * K - 4 * math.pi**2)  # phase of G(2πi)
+    y0 = B + off + amp * math.cos(phi)
+    v0 = 2 * math.pi * amp * math.sin(phi)
+    tr = simulate(D, E, B, K, y0=y0, v0=v0, periods=200)
+    assert tr.events == []
+    assert tr.attractor == "silent"
+    # Still on the sinusoid at t = 200 (periodic: same phase as t = 0).
+    assert abs(tr.final[1] - y0) < 1e-3 * amp
+
+
+def test_restitution_reduces_speed_by_r():
+    r = 0.7
+    tr = simulate(D, E, B, None, y0=0.0, v0=V0, periods=20, r=r)
+    imp = [e for e in tr.events if e[1] == "impact"]
+    assert imp
+    # The leg after each impact starts with y' = −r·y'_in.
+    after = {round(float(lg[0]), 12): lg[3] for lg in tr.legs[1:]}
+    for t, _, side, vin in imp[:5]:
+        vout = after[round(float(t), 12)]
+        assert vout == pytest.approx(-r * vin, rel=1e-15)
+    # Energy: with r < 1 the impact speed decays (one-sided, the drive pushes into +β);
+    # with r = 1 it only drifts with the drive, staying within a few percent.
+    speeds = [abs(e[3]) for e in imp[:8]]
+    assert all(b < a for a, b in zip(speeds, speeds[1:]))
+    tr1 = simulate(D, E, B, None, y0=0.0, v0=V0, periods=20, r=1.0)
+    s1 = [abs(e[3]) for e in tr1.events if e[1] == "impact"]
+    assert max(s1) / min(s1) < 1.1
+
+
+def test_sticking_is_a_clear_state():
+    """r < 1 chatters into the wall (Zeno); the run ends stuck, not in an endless loop."""
+    tr = simulate(D, E, B, None, y0=0.0, v0=V0, periods=30, r=0.5)
+    assert tr.status == "ok"
+    assert any(k == "stick" for _, k, _, _ in tr.events)
+    assert tr.final[1] == B and tr.final[2] == 0
+    assert tr.attractor == "silent"
+
+
+@pytest.mark.parametrize("kw", [
+    dict(delta=0), dict(delta=-1e-5), dict(delta=float("nan")), dict(eps=-1e-4),
+    dict(beta=0), dict(kappa=-1.0), dict(kappa=0.0), dict(r=0.0), dict(r=1.5),
+    dict(periods=0), dict(periods=float("inf")), dict(y0=float("nan")),
+    dict(kappa=None, y0=1e-3), dict(delta="abc"),
+])
+def test_bad_inputs_raise(kw):
+    args = dict(delta=D, eps=E, beta=B, kappa=K, y0=0.0, v0=V0, periods=2)
+    args.update(kw)
+    with pytest.raises(GearRattleError) as exc:
+        simulate(**args)
+    name = next(iter(kw)) if "y0" not in kw else "y0"
+    assert name in str(exc.value)
+
+
+def test_batch_agrees_with_scalar():
+    rng = np.random.default_rng(7)
+    y0 = rng.uniform(-B, B, 24)
+    v0 = rng.uniform(-1e-3, 1e-3, 24)
+    for kappa in (K, None):
+        br = simulate_batch(D, E, B, kappa, y0=y0, v0=v0, periods=20)
+        for i in range(y0.size):
+            tr = simulate(D, E, B, kappa, y0=y0[i], v0=v0[i], periods=20)
+            bound = [e for e in tr.events if e[1] in ("impact", "contact_entry", "contact_exit")]
+            assert br.n_events[i] == len(bound)
+            kinds = ("impact",) if kappa is None else ("contact_entry",)
+            assert br.n_plus[i] == sum(1 for e in bound if e[1] in kinds and e[2] > 0)
+            assert br.n_minus[i] == sum(1 for e in bound if e[1] in kinds and e[2] < 0)
+            assert br.t[i] == 20.0
+            assert abs(br.y[i] - tr.final[1]) <= 1e-9 * B
+            assert abs(br.v[i] - tr.final[2]) <= 1e-9 * abs(tr.final[2])
+
+
+def test_classifier_on_a_periodic_record():
+    """P(m,n+,n-) from repeating strobe samples and event counts (Sec. 5.1)."""
+    legs = [(0.0, FREEPLAY, 0.0, 0.0, 0, 0.0)]
+    strobe = np.array([(k, [1e-4, -2e-4][k % 2], [3e-4, -1e-4][k % 2]) for k in range(41)], float)
+    events = []
+    for k in range(0, 40, 2):  # one contact at +β and one at −β per 2 periods
+        events += [(k + 0.3, "contact_entry", 1, 1e-4), (k + 0.3002, "contact_exit", 1, -1e-4),
+                   (k + 1.3, "contact_entry", -1, -1e-4), (k + 1.3002, "contact_exit", -1, 1e-4)]
+    tr = Trajectory(params=dict(delta=D, eps=E, beta=B, kappa=K, r=1.0), final=(40.0, 1e-4, 3e-4),
+                    events=events, legs=legs, status="ok", permanent_contact=False)
+    tr._strobe = strobe
+    assert classify(tr) == "P(2,1,1)"
+    tr2 = Trajectory(params=tr.params, final=tr.final, events=events, legs=legs, status="ok",
+                     permanent_contact=False)
+    tr2._strobe = strobe + np.c_[np.zeros(41), np.linspace(0, 1e-5, 41), np.zeros(41)]
+    assert classify(tr2) == "other"
+
+
+def test_dense_output_and_strobe():
+    tr = simulate(D, E, B, K, periods=5, dense=50)
+    assert tr.dense.shape[1] == 3 and tr.dense[0, 0] == 0.0 and tr.dense[-1, 0] == 5.0
+    assert tr.strobe.shape == (6, 3)
+    assert tr.strobe[-1, 1] == pytest.approx(tr.final[1], abs=1e-18)
+    y, v = tr.at(2.0)
+    assert (y, v) == pytest.approx(tuple(tr.strobe[2, 1:]), abs=1e-18)
