@@ -40,12 +40,14 @@ def run() -> list[dict]:
     n = 10**6
     d = rng.uniform(1e-5, 1e-3, n)
     e = d * rng.uniform(0.5, 5, n)
-    t = time.perf_counter()
-    cs = N.phi_out_coeffs(e / d, 3)
-    phi = sum(c * d**k for k, c in enumerate(cs))
-    gb = N.graze_beta_out_odd_coeffs(e / d, 3)
-    beta_g = sum(c * d**k for k, c in enumerate(gb))
-    dt = time.perf_counter() - t
+    from gearrattle.families import horner
+    dt = float("inf")
+    for _ in range(3):  # best of three: the machine is shared
+        t = time.perf_counter()
+        e1 = e / d
+        phi = horner(N.phi_out_coeffs(e1, 3), d)
+        beta_g = horner(N.graze_beta_out_odd_coeffs(e1, 3), d)
+        dt = min(dt, time.perf_counter() - t)
     assert np.isfinite(phi).all() and np.isfinite(beta_g).all()
     rate = n / dt
     import sympy as sp

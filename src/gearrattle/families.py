@@ -33,6 +33,14 @@ REGISTRY = {
 LABELS = {"P10": "P({m},1,0)", "P11": "P({m},1,1)"}
 
 
+def horner(coeffs, d):
+    """Σ c_k dᵏ by Horner's rule (one multiply-add per order; works on arrays and mpf)."""
+    acc = 0
+    for c in reversed(coeffs):
+        acc = acc * d + c
+    return acc
+
+
 @dataclass(frozen=True)
 class Family:
     family: str
@@ -90,7 +98,7 @@ class Family:
         if flavour == "mp":
             import mpmath
             d = mpmath.mpf(d)
-        return sum(c * d**k for k, c in enumerate(cs[: order + 1]))
+        return horner(cs[: order + 1], d)
 
     def param_args(self, params, m, flavour="np"):
         vals = [params.delta, params.eps, params.beta] + ([params.kappa] if self.model == "pwl" else [])
