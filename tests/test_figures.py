@@ -46,3 +46,13 @@ def test_fig9_exact_points_sit_on_asymptotic_lines(tmp_path):
             assert ok.sum() >= 3, (m, event, phase)
             rel = np.abs(ex[ok] - asym[ok]) / asym[ok]
             assert rel.max() < 0.05, (m, event, phase, rel.max())
+
+
+def test_fig17_simulation_confirms_every_stable_orbit(tmp_path):
+    """Each panel: a run started on an analytic stable orbit is classified as that orbit."""
+    d = figures.fig17(tmp_path)
+    assert (tmp_path / "fig17.png").exists()
+    seeds = [p["seed"] for p in d["panels"]]
+    assert {"P(1,1,0)", "P(2,1,0)", "P(3,1,0)"} <= set(seeds)
+    for p in d["panels"]:
+        assert p["attractor"] == p["seed"], p["seed"]
