@@ -106,7 +106,9 @@ def cmd_orbits(a):
         print(f"no rattling orbits P(m,1,0) or P(m,1,1) with m ≤ {a.m_max} here")
         return 0
     n_stable = sum(o.stable for o in found)
-    print(f"{len(found)} rattling orbits ({n_stable} stable), method: {'exact, %d digits' % a.digits if a.exact else 'asymptotic (δ-expansion), verified by exact solve'}")
+    methods = sorted({o.method for o in found})
+    print(f"{len(found)} rattling orbits ({n_stable} stable); method: {', '.join(methods)}"
+          + ("" if a.exact else "; every orbit verified by an exact solve and an itinerary check"))
     for o in found:
         vals = "  ".join(f"{k} = {v:.10g}" for k, v in o.values.items())
         print(f"  {o.type:10s} {o.phase + '-phase':10s} {'stable  ' if o.stable else 'unstable'}  {vals}")

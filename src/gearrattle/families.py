@@ -17,6 +17,7 @@ derive/ follows one contract, so that one runtime serves them all:
 from __future__ import annotations
 
 import importlib
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -99,6 +100,20 @@ class Family:
             import mpmath
             d = mpmath.mpf(d)
         return horner(cs[: order + 1], d)
+
+    def has_expansion(self, phase: str, m: int) -> bool:
+        return hasattr(self.np, self.coeff_name(self.unknowns[0], phase, m))
+
+    def seed_from_impact(self, phase: str, m: int, params) -> dict:
+        """A PWL seed from the impacting orbit of the same type (section 6.2: the two agree
+        to leading order, each impact time being mid-contact, eqs. 105-108)."""
+        imp = get(self.family, "impact")
+        x = {u: float(imp.expansion(u, phase, m, params)) for u in imp.unknowns}
+        sig = math.pi / math.sqrt(2 * params.kappa)  # eq. (34)
+        if self.family == "P10":
+            return dict(phi=x["phi"] - sig / 2, sigma=sig, va=x["v"], vb=x["v"])
+        return dict(phi=x["phi"] - sig / 2, psi=x["psi"] - sig / 2, sigma1=sig, sigma2=sig,
+                    v1=x["v1"], v2=x["v1"], v3=x["v2"], v4=x["v2"])
 
     def param_args(self, params, m, flavour="np"):
         vals = [params.delta, params.eps, params.beta] + ([params.kappa] if self.model == "pwl" else [])

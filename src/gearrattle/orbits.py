@@ -169,9 +169,13 @@ def orbits(params: Params, m_max: int = 4, exact: bool = False, digits: int = 30
 
 
 def one_orbit(fam, m, phase, params, exact=False, digits=30) -> Orbit | None:
+    has_exp = fam.has_expansion(phase, m)
     try:
-        asym = {u: fam.expansion(u, phase, m, params) for u in fam.unknowns}
-    except (ZeroDivisionError, ValueError, OverflowError):
+        if has_exp:
+            asym = {u: fam.expansion(u, phase, m, params) for u in fam.unknowns}
+        else:
+            asym = fam.seed_from_impact(phase, m, params)
+    except (ZeroDivisionError, ValueError, OverflowError, GearRattleError):
         return None
     if not all(np.isfinite(float(v)) for v in asym.values()):
         return None
@@ -184,11 +188,14 @@ def one_orbit(fam, m, phase, params, exact=False, digits=30) -> Orbit | None:
     ok, msg = verify_itinerary(fam, ex, m, params)
     if not ok:
         return None
-    values = ex if exact else asym
-    lam = multipliers(fam, values, m, params, exact=exact)
+    # Without a generated expansion there is no asymptotic answer to report: say so.
+    use_exact = exact or not has_exp
+    values = ex if use_exact else asym
+    lam = multipliers(fam, values, m, params, exact=use_exact)
     stable = max(abs(z) for z in lam) < 1
+    method = "exact" if exact else ("asymptotic" if has_exp else "exact (seeded by the impacting orbit)")
     return Orbit(fam.family, fam.model, m, phase, {k: float(v) for k, v in values.items()}, lam, stable,
-                 "exact" if exact else "asymptotic", True, msg, ex)
+                 method, True, msg, ex)
 
 
 def _same_branch(fam, asym, ex, params) -> bool:
