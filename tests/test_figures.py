@@ -56,3 +56,5 @@ def test_fig17_simulation_confirms_every_stable_orbit(tmp_path):
     assert {"P(1,1,0)", "P(2,1,0)", "P(3,1,0)"} <= set(seeds)
     for p in d["panels"]:
         assert p["attractor"] == p["seed"], p["seed"]
+    if d["params"]["kappa"] is not None:
+        assert "silent" in seeds  # the permanent-contact solution they all coexist with

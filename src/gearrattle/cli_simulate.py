@@ -68,7 +68,7 @@ def seed_state(text, delta, eps, beta, kappa):
     """(t0, y0, y'0) on the named analytic orbit: the entry of its first leg (exact root)."""
     import re
 
-    from .orbits import leg_data, orbits
+    from .orbits import entry_state, orbits
     from .params import Params
     p = Params(delta, eps, beta, kappa)
     if text.strip().lower() == "silent":
@@ -85,10 +85,8 @@ def seed_state(text, delta, eps, beta, kappa):
     found = [o for o in orbits(p, m, exact=True, digits=30, family=fam) if o.m == m and o.phase == phase]
     if not found:
         raise GearRattleError(f"no {text.strip()} orbit exists at these parameters (see `gearrattle orbits`)")
-    o = found[0]
-    from . import families
-    t0, y0, v0 = leg_data(families.get(fam, p.model), o.exact, m, p)[0][1:4]
-    return t0, y0, v0, o.type
+    t0, y0, v0 = entry_state(found[0], p)
+    return t0, y0, v0, found[0].type
 
 
 def run(args) -> int:

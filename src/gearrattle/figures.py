@@ -133,7 +133,7 @@ def fig15(out, beta=FIG17["beta"], progress=None):
 
 def fig17_data(periods=3, progress=None):
     """Coexisting stable orbits at the Fig. 17 parameters, each simulated from its analytic orbit."""
-    from .orbits import orbits
+    from .orbits import entry_state, orbits
     from .params import Params
     from .simulation import simulate
 
@@ -145,13 +145,15 @@ def fig17_data(periods=3, progress=None):
             continue
         if progress:
             progress(f"fig17: simulating {o.type} {o.phase}-phase")
-        x = o.exact
-        t0, y0, v0 = float(x["phi"]), FIG17["beta"], -float(x.get("v", x.get("vb", x.get("v1"))))
-        if o.model == "pwl":
-            v0 = float(x["va"])
-        tr = simulate(p.delta, p.eps, p.beta, p.kappa, y0=y0, v0=v0, t0=t0, periods=max(periods, 4 * o.m) + 40,
-                      dense=400)
+        t0, y0, v0 = entry_state(o, p)
+        tr = simulate(p.delta, p.eps, p.beta, p.kappa, y0=y0, v0=v0, t0=t0, periods=4 * o.m + 40, dense=400)
         panels.append(dict(seed=o.type, phase=o.phase, attractor=tr.attractor, dense=tr.dense, m=o.m))
+    if p.kappa is not None:
+        # The permanent-contact sinusoid of eq. (19), which all of the above coexist with.
+        from .generated import model_numpy as F
+        y0, v0 = (float(z) for z in F.contact_plus_particular(0.0, p.delta, p.eps, p.beta, p.kappa))
+        tr = simulate(p.delta, p.eps, p.beta, p.kappa, y0=y0, v0=v0, t0=0.0, periods=44, dense=400)
+        panels.append(dict(seed="silent", phase="", attractor=tr.attractor, dense=tr.dense, m=1))
     return dict(params=p.as_dict(), panels=panels)
 
 
@@ -171,7 +173,8 @@ def fig17(out, progress=None):
         ax.axhline(b, color="k", lw=0.5)
         ax.axhline(-b, color="k", lw=0.5)
         ax.set_ylabel("y")
-        ax.set_title(f"seeded from {pnl['seed']} {pnl['phase']}-phase → simulated: {pnl['attractor']}", fontsize=8)
+        seed = f"{pnl['seed']} {pnl['phase']}-phase" if pnl["phase"] else pnl["seed"]
+        ax.set_title(f"seeded from {seed} → simulated: {pnl['attractor']}", fontsize=8)
     axes[-1, 0].set_xlabel("t")
     fig.suptitle("Fig. 17: coexisting stable rattling orbits, δ=5e-5, ε=1e-4, β=6e-4"
                  + (", κ=1e8" if d["params"]["kappa"] else ", impacting"), fontsize=9)

@@ -221,3 +221,9 @@ def silent(params: Params) -> dict:
         note = "bound (22) of the PWL model"
     return {"exists": params.eps < eps_max, "eps_max": eps_max, "note": note}
 
+
+
+def entry_state(o: Orbit, params: Params):
+    """(t, y, y') where the orbit enters its first leg: a start for simulation on it."""
+    fam = families.get(o.family, o.model)
+    return tuple(leg_data(fam, o.exact, o.m, params)[0][1:4])
