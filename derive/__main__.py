@@ -19,7 +19,7 @@ from pathlib import Path
 from . import emit
 from .build import Build
 
-FAMILIES = ("model", "p10_impact")
+FAMILIES = ("model", "p10_impact", "p10_pwl", "p11_impact", "p11_pwl")
 
 
 def run_all(progress=print) -> Build:

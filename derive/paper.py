@@ -73,3 +73,180 @@ eq75 = [(1 - m * delta / 2) * (1 - eps / (2 * pi * delta) + sgn * sp.I / (2 * pi
 #: (77) multiplier −1: cos 2πφ = −4πδ/ε; (78) multiplier +1.
 eq77 = -4 * pi * delta / eps
 eq78 = -2 * pi * delta * (delta * m - 2 + exp(-delta * m) * (delta * m + 2)) / (eps * (exp(-delta * m) - 1))
+
+# == section 6.2, PWL contact P(m,1,0): eqs. (47)-(48), (85)-(110), as printed ==========
+# Only oracles for derive/p10_pwl.py. ε, κ, β, δ are the physical parameters; the
+# expansion coefficients of (94)-(95) are named like the ansatz coefficients there
+# (va_0, vb_1, phi_0, ...) so the printed vectors can be evaluated on the same points.
+
+sigma, va, vb = sp.symbols("sigma va vb", real=True)
+
+#: (48) and (47): Φ₂(s) = V diag(e^{λ₁s}, e^{λ₂s}) V⁻¹, V = [[λ₂/2κ, λ₁/2κ], [1, 1]].
+eq48 = (-delta / 2 + sqrt(delta**2 / 4 - 2 * kappa), -delta / 2 - sqrt(delta**2 / 4 - 2 * kappa))
+_V47 = sp.Matrix([[eq48[1] / (2 * kappa), eq48[0] / (2 * kappa)], [1, 1]])
+eq47 = _V47 * sp.diag(exp(eq48[0] * s_), exp(eq48[1] * s_)) * _V47.inv()
+#: 6.2.2: A₂ = Φ₁(m − σ) Φ₂(σ), with Φ₁ of (45) and Φ₂ of (47).
+eq_A2 = eq45.subs(s_, m - sigma) * eq47.subs(s_, sigma)
+#: 6.2.3 (1): det A₂ = e^{−δm}.
+eq_detA2 = exp(-delta * m)
+
+#: (87).
+eq87 = ((-delta + sp.I * sqrt(8 * kappa - delta**2)) / 2, (-delta - sp.I * sqrt(8 * kappa - delta**2)) / 2)
+
+
+def eq90(sign=1):
+    """(90) as printed for sign=+1: a₃ = ε(2π² + κ) / (2(4π⁴ + 4π²κ + π²δ² + κ²)).
+
+    ``sign`` multiplies both 2π² terms (numerator 2π², denominator 4π²κ); sign=−1 is
+    the reading tested against the derivation, not part of the print.
+    """
+    return eps * (sign * 2 * pi**2 + kappa) / (2 * (4 * pi**4 + sign * 4 * pi**2 * kappa + pi**2 * delta**2 + kappa**2))
+
+
+def eq91(sign=1):
+    """(91) as printed for sign=+1: a₄ = πεδ / (2(4π⁴ + 4π²κ + π²δ² + κ²))."""
+    return pi * eps * delta / (2 * (4 * pi**4 + sign * 4 * pi**2 * kappa + pi**2 * delta**2 + kappa**2))
+
+
+def eq88(a3, a4, lam=eq87, exp_sign=1, const=None):
+    """(88) as printed for exp_sign=+1, const=None: a₁ = e^{λ₁φ}/(λ₁−λ₂)((λ₂a₃ − 2πa₄)cos 2πφ
+    + (2πa₃ + λ₂a₄) sin 2πφ − βλ₂ − v_b). ``exp_sign``/``const`` only for tested readings."""
+    l1, l2 = lam
+    const = -beta * l2 - vb if const is None else const
+    return exp(exp_sign * l1 * phi) / (l1 - l2) * (
+        (l2 * a3 - 2 * pi * a4) * cos(2 * pi * phi) + (2 * pi * a3 + l2 * a4) * sin(2 * pi * phi) + const)
+
+
+def eq89(a3, a4, lam=eq87, exp_sign=1, const=None):
+    """(89) as printed: a₂ = e^{λ₂φ}/(λ₁−λ₂)((−λ₁a₃ + 2πa₄)cos 2πφ − (2πa₃ + λ₁a₄) sin 2πφ + βλ₁ + v_b)."""
+    l1, l2 = lam
+    const = beta * l1 + vb if const is None else const
+    return exp(exp_sign * l2 * phi) / (l1 - l2) * (
+        (-l1 * a3 + 2 * pi * a4) * cos(2 * pi * phi) - (2 * pi * a3 + l1 * a4) * sin(2 * pi * phi) + const)
+
+
+def eq85_86(a1, a2, a3, a4, lam=eq87):
+    """(85) and (86): the left-hand sides at t = φ + σ (each printed "= 0")."""
+    l1, l2 = lam
+    T = phi + sigma
+    r85 = a1 * exp(l1 * T) + a2 * exp(l2 * T) + a3 * cos(2 * pi * T) + a4 * sin(2 * pi * T) + 4 * pi * delta / (2 * kappa)
+    r86 = (l1 * a1 * exp(l1 * T) + l2 * a2 * exp(l2 * T) - 2 * pi * a3 * sin(2 * pi * T)
+           + 2 * pi * a4 * cos(2 * pi * T) + vb)
+    return r85, r86
+
+
+#: (94) and (95): the δ⁰ and δ¹ coefficients of f(x, p), rows (83), (84), (92), (93).
+va0, vb0, va1, vb1, phi0 = sp.symbols("va_0 vb_0 va_1 vb_1 phi_0")
+eps1_ = sp.Symbol("epsilon1", positive=True)
+eq94 = sp.Matrix([0, vb0 - va0, -m * vb0, -vb0 - va0])
+
+
+def eq95(sign=1):
+    """(95) as printed for sign=+1; ``sign`` multiplies the ε₁ sin 2πφ₀ term (a tested reading)."""
+    return sp.Matrix([0, vb1 - va1, m / (2 * pi) * (4 * m * pi**2 - 2 * pi * vb1 + sign * eps1_ * sin(2 * pi * phi0)),
+                      4 * m * pi - va1 - vb1])
+
+#: (96)-(103), each as its list of printed terms (summed: the printed formula), in
+#: the physical parameters. Brackets of (98)/(102) are kept as printed, term by term.
+_r2k = sqrt(2 * kappa)
+eq96_terms = [2 * pi * m * delta, -pi * (4 * pi * delta + eps) / (2 * _r2k)]
+eq97_terms = list(eq96_terms)
+eq98_terms = [-pi / (2 * _r2k), pi * m**2 * delta**2 / (3 * eps), -delta / (4 * pi**2),
+              -pi**2 * m * delta**2 / (2 * eps * _r2k), -1 / (m * kappa), -eps / (4 * pi * m * kappa * delta)]
+eq99_terms = [pi / _r2k, (4 * pi * delta + eps) / (2 * pi * m * kappa * delta)]
+eq100_terms = [2 * pi * m * delta, -pi * (4 * pi * delta - eps) / (2 * _r2k)]
+eq101_terms = list(eq100_terms)
+eq102_terms = [sp.Rational(1, 2), -pi / (2 * _r2k), -pi * m**2 * delta**2 / (3 * eps), -delta / (4 * pi**2),
+               pi**2 * m * delta**2 / (2 * eps * _r2k), -1 / (m * kappa), eps / (4 * pi * m * kappa * delta)]
+eq103_terms = [pi / _r2k, (4 * pi * delta - eps) / (2 * pi * m * kappa * delta)]
+eq96, eq97, eq98, eq99, eq100, eq101, eq102, eq103 = (
+    sp.Add(*t) for t in (eq96_terms, eq97_terms, eq98_terms, eq99_terms,
+                         eq100_terms, eq101_terms, eq102_terms, eq103_terms))
+#: (104) v_a − v_b = O(δ³); (105) v_a, v_b → 2πδm; (108) σ → 0 (statements, no formula).
+#: (106): φ + σ/2, both phases, to the printed order.
+eq106_in_terms = [pi * m**2 * delta**2 / (3 * eps), -delta / (4 * pi**2), pi**2 * m * delta**2 / (2 * eps * _r2k)]
+eq106_out_terms = [sp.Rational(1, 2), -pi * m**2 * delta**2 / (3 * eps), delta / (4 * pi**2),
+                   -pi**2 * m * delta**2 / (2 * eps * _r2k)]
+eq106_in, eq106_out = sp.Add(*eq106_in_terms), sp.Add(*eq106_out_terms)
+#: (109) the ε ~ δ² orbit's phase and (110) its existence bound (= the fold).
+eq109 = asin(2 * m**2 * pi**2 * delta**2 / (3 * eps)) / (2 * pi)
+eq110 = 2 * m**2 * pi**2 * delta**2 / 3
+
+# -- section 7.1, impacting P(m,1,1) ----------------------------------------------------
+# Transcribed by the p11_impact helper. Keys are (phase, parity); m is the symbol of
+# derive/model.py, to be given a value of the stated parity.
+
+psi = sp.Symbol("psi", real=True)
+v1, v2 = sp.symbols("v1 v2", real=True)
+_D7o = lambda s: (m**2 * pi**2 - 4) * eps + s * 16 * pi**2 * beta  # denominators of (119)-(128)
+#: (117)-(132): v₁, v₂, φ, ψ for the four cases.
+eq117_132 = {
+    ("in", "odd"): {  # (117)-(120)
+        "v1": m * pi * delta + 4 * beta / m + eps / (m * pi**2),
+        "v2": -m * pi * delta + 4 * beta / m + eps / (m * pi**2),
+        "phi": beta * delta / eps - m**4 * pi**3 * delta**2 * (4 * pi * delta - eps) / (12 * eps * _D7o(-1)),
+        "psi": m / 2 + beta * delta / eps - m**4 * pi**3 * delta**2 * (4 * pi * delta + eps) / (12 * eps * _D7o(-1)),
+    },
+    ("in", "even"): {  # (121)-(124)
+        "v1": m * pi * delta + 4 * beta / m,
+        "v2": -m * pi * delta + 4 * beta / m,
+        "phi": -delta / (4 * pi**2) + m**2 * pi * delta**2 / (12 * eps) + beta * delta / (4 * pi * delta + eps)
+               + 16 * beta**2 * delta / (m**2 * eps * (4 * pi * delta + eps)),
+        "psi": m / 2 - delta / (4 * pi**2) + m**2 * pi * delta**2 / (12 * eps) - beta * delta / (4 * pi * delta + eps)
+               + 16 * beta**2 * delta / (m**2 * eps * (4 * pi * delta + eps)),
+    },
+    ("out", "odd"): {  # (125)-(128)
+        "v1": m * pi * delta + 4 * beta / m - eps / (m * pi**2),
+        "v2": -m * pi * delta + 4 * beta / m - eps / (m * pi**2),
+        "phi": sp.Rational(1, 2) - beta * delta / eps
+               - m**4 * pi**3 * delta**2 * (4 * pi * delta + eps) / (12 * eps * _D7o(1)),
+        "psi": sp.Rational(1, 2) + m / 2 - beta * delta / eps
+               - m**4 * pi**3 * delta**2 * (4 * pi * delta - eps) / (12 * eps * _D7o(1)),
+    },
+    ("out", "even"): {  # (129)-(132)
+        "v1": m * pi * delta + 4 * beta / m,
+        "v2": -m * pi * delta + 4 * beta / m,
+        "phi": sp.Rational(1, 2) - delta / (4 * pi**2) - m**2 * pi * delta**2 / (12 * eps)
+               + beta * delta / (4 * pi * delta - eps) - 16 * beta**2 * delta / (m**2 * eps * (4 * pi * delta - eps)),
+        "psi": sp.Rational(1, 2) + m / 2 - delta / (4 * pi**2) - m**2 * pi * delta**2 / (12 * eps)
+               - beta * delta / (4 * pi * delta - eps) - 16 * beta**2 * delta / (m**2 * eps * (4 * pi * delta - eps)),
+    },
+}
+#: (133)-(136): itinerary (v₂ > 0) conditions, as the β bound printed.
+eq133_136 = {("in", "odd"): m**2 * pi * delta / 4 - eps / (4 * pi**2),
+             ("in", "even"): m**2 * pi * delta / 4,
+             ("out", "odd"): m**2 * pi * delta / 4 + eps / (4 * pi**2),
+             ("out", "even"): m**2 * pi * delta / 4}
+#: (138): sin 2πφ₀ with ε = ε₂δ², β = β₁δ; (139) m odd and (140) m even: ε > ….
+_eps2, _beta1 = sp.symbols("epsilon2 beta1", positive=True)
+eq138 = -pi * (pi**2 * m**4 + 48 * _beta1**2) / (
+    3 * _eps2 * (4 * _beta1 * ((-1) ** m - 1) + pi * m**2 * ((-1) ** (m + 1) - 1)))
+eq139 = 2 * pi * beta * delta + m**4 * pi**3 * delta**3 / (24 * beta)
+eq140 = m**2 * pi**2 * delta**2 / 6 + 8 * beta**2 / m**2
+
+
+def eq141(phi_, psi_, v1_, v2_):
+    """(141) as printed, A₃ = D(φ+m, v₁) Φ₁(φ−ψ+m) D(ψ, −v₂) Φ(ψ−φ), with D from (52)
+    (y'_in = the second argument) and Φ read as Φ₁ of (45)."""
+    D = lambda tt, vv: eq52.subs({t_in: tt, v_in: vv}, simultaneous=True)
+    F = lambda ss: eq45.subs(s_, ss)
+    return D(phi_ + m, v1_) * F(phi_ - psi_ + m) * D(psi_, -v2_) * F(psi_ - phi_)
+
+
+#: (142)-(145) multiplier −1: ε = … (both signs of ±); (146)-(149) multiplier +1.
+eq142_145 = {("in", "odd"): [2 * pi**2 * (4 * beta + sg * m**2 * pi * delta) / (m**2 * pi**2 - 2) for sg in (1, -1)],
+             ("in", "even"): [-2 * pi * delta + sg * 8 * beta / m**2 for sg in (1, -1)],
+             ("out", "odd"): [2 * pi**2 * (-4 * beta + sg * m**2 * pi * delta) / (m**2 * pi**2 - 2) for sg in (1, -1)],
+             ("out", "even"): [2 * pi * delta + sg * 8 * beta / m**2 for sg in (1, -1)]}
+eq146_149 = {("in", "odd"): [16 * beta * pi**2 / (m**2 * pi**2 - 4)],
+             ("in", "even"): [sp.Integer(0), -4 * pi * delta],
+             ("out", "odd"): [sp.Integer(0), -16 * pi**2 * beta / (m**2 * pi**2 - 4)],
+             ("out", "even"): [sp.Integer(0), 4 * pi * delta]}
+
+# -- section 7.2, PWL P(m,1,1) (p11_pwl helper) ------------------------------------------
+
+
+def eq152(Phi1, Phi2, phi_, psi_, sigma1_, sigma2_):
+    """(152) as printed: Φ₁(φ+m−ψ)Φ₂(σ₂)Φ₁(ψ−φ)Φ₂(σ₁), with Φ₁(s), Φ₂(s) given in s."""
+    s = sp.Symbol("s", real=True)
+    return Phi1.subs(s, phi_ + m - psi_) * Phi2.subs(s, sigma2_) * Phi1.subs(s, psi_ - phi_) * Phi2.subs(s, sigma1_)

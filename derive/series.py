@@ -306,7 +306,7 @@ def _solve_orders(
                                  f"raise slack to reach order {order}")
         new = []
         for sol in branches:
-            eqs = [sp.expand(s.coeff(k).subs(sol)) for s in series]
+            eqs = [_substitute(s.coeff(k), sol) for s in series]
             eqs = [e for e in eqs if e != 0]
             want = set(schedule(k)) if schedule else set()
             present = set().union(*(e.free_symbols for e in eqs)) & every
@@ -321,7 +321,7 @@ def _solve_orders(
                 new.append(sol)
                 continue
             if _DEBUG: print("order", k, "targets", targets, "eqs", [sp.count_ops(e) for e in eqs], flush=True)
-            found = sp.solve(eqs, targets, dict=True)
+            found = _solve_step(eqs, targets)
             if not found:
                 raise ValueError(f"no solution at δ^{k} for {targets}: {eqs}")
             for f in found:
@@ -330,6 +330,43 @@ def _solve_orders(
         branches = choose(new) if choose else new
         k += 1
     return [{s: v for s, v in b.items() if s in unknown} for b in branches]
+
+
+def _substitute(c: sp.Expr, sol: Mapping[sp.Symbol, sp.Expr]) -> sp.Expr:
+    """One δᵏ coefficient with the lower orders' solution put in, as a numerator.
+
+    ``expand`` of a polynomial in rational-function values leaves an unsimplified sum of
+    fractions (20 000 operations at δ³ for P(m,1,1), and exact zeros not recognised);
+    ``cancel`` puts it over one denominator in polynomial arithmetic instead. Only the
+    numerator matters for solving = 0, and it is zero exactly when the equation is.
+    """
+    e = c.subs(sol) if sol else c
+    if not any(v.is_Add or v.is_Mul or v.is_Pow for v in sol.values()):
+        return sp.expand(e)
+    return sp.expand(sp.numer(sp.cancel(sp.together(e))))
+
+
+def _solve_step(eqs: list[sp.Expr], targets: list[sp.Symbol]) -> list[dict]:
+    """Solve one order's equations for its targets.
+
+    Past the leading order the δᵏ equations are *linear* in the new coefficients (they
+    enter only through the Jacobian of f at the leading solution), and ``sp.solve`` spends
+    nearly all its time re-checking such solutions with trigsimp (over a minute per
+    order for P(m,1,1)). A linear system with a unique solution is therefore solved by
+    ``linsolve`` (exact rational-function arithmetic, no checking needed); anything else
+    — the nonlinear leading order, a singular block — still goes to ``sp.solve``.
+    """
+    try:
+        A, rhs = sp.linear_eq_to_matrix(eqs, targets)
+    except (sp.polys.polyerrors.PolynomialError, ValueError):
+        A = None
+    if A is not None and not any(A.has(t) or rhs.has(t) for t in targets):
+        sol = sp.linsolve((A, rhs), targets)
+        if isinstance(sol, sp.FiniteSet) and len(sol) == 1:
+            (vals,) = sol.args
+            if not any(v.has(*targets) for v in vals):
+                return [dict(zip(targets, vals))]
+    return sp.solve(eqs, targets, dict=True)
 
 
 def solve_orders(residuals, ansatz, scaling, delta, order, schedule=None, slack=2, choose=None, known=None):
