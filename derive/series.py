@@ -26,7 +26,6 @@ from typing import Callable, Iterable, Mapping, Sequence
 import sympy as sp
 
 INF = math.inf
-_DEBUG = False
 
 
 def _clean(c: sp.Expr) -> sp.Expr:
@@ -320,7 +319,6 @@ def _solve_orders(
                     raise ValueError(f"inconsistent at δ^{k}: {bad}")
                 new.append(sol)
                 continue
-            if _DEBUG: print("order", k, "targets", targets, "eqs", [sp.count_ops(e) for e in eqs], flush=True)
             found = _solve_step(eqs, targets)
             if not found:
                 raise ValueError(f"no solution at δ^{k} for {targets}: {eqs}")
