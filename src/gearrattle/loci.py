@@ -28,26 +28,41 @@ def _series(coeffs, d):
     return sum(c * d**k for k, c in enumerate(coeffs))
 
 
+def _call(fn, **avail):
+    """Call a generated function with the arguments it names (its signature is the contract)."""
+    import inspect
+    return fn(*[avail[a] for a in inspect.signature(fn).parameters])
+
+
 def asymptotic_condition(fam, m, phase, event, delta, eps, beta):
     """g(δ, ε, β) whose zero is the asymptotic locus (vectorised over numpy arrays)."""
     mod = fam.np
+    parity = "odd" if m % 2 else "even"
+    avail = dict(epsilon1=eps / delta, beta1=beta / delta, kappa1=0, m=m, delta=delta, beta=beta, epsilon=eps)
     if event == "fold":
-        if not hasattr(mod, "fold_eps_coeffs"):
-            raise GearRattleError(f"no asymptotic fold line for {fam.family} ({fam.model}) yet")
-        return eps - _series(mod.fold_eps_coeffs(m), delta)
+        if hasattr(mod, "fold_eps_coeffs"):
+            return eps - _series(mod.fold_eps_coeffs(m), delta)
+        if hasattr(mod, f"fold_eps_{parity}"):  # ε ~ δ² existence bound, eqs. (139)-(140)
+            return eps - _call(getattr(mod, f"fold_eps_{parity}"), **avail)
+        raise GearRattleError(f"no asymptotic fold line for {fam.family} ({fam.model}) yet")
     if event == "graze":
-        parity = "odd" if m % 2 else "even"
         fn = getattr(mod, f"graze_beta_{phase}_{parity}_coeffs", None)
         if fn is None:
             raise GearRattleError(f"no asymptotic grazing line for {fam.family} ({fam.model}) yet")
-        sc = dict(epsilon1=eps / delta, beta1=beta / delta, kappa1=0, m=m)
-        args = [sc[a] for a in mod.SCALED_ARGS]
-        return beta - _series(fn(*args), delta)
+        c = _call(fn, **avail)
+        # P(m,1,0) modules emit β(δ) = Σ c_k δᵏ; P(m,1,1) modules emit β₁ = β/δ = Σ c_k δᵏ.
+        return beta - (delta * _series(c, delta) if "β₁ = β/δ" in (fn.__doc__ or "") else _series(c, delta))
     if event == "pd":
         if fam.family == "P10":
             raise GearRattleError("P(m,1,0) orbits have no period doubling while ε < 4πδ (eq. 77): "
                                   "cos 2πφ = −4πδ/ε needs ε > 4πδ, outside the paper's regime")
-        raise GearRattleError(f"no asymptotic period-doubling line for {fam.family} ({fam.model}) yet")
+        fn = getattr(mod, f"pd_eps1_{phase}_{parity}", None)
+        if fn is None:
+            raise GearRattleError(f"no asymptotic period-doubling line for {fam.family} ({fam.model}) yet")
+        roots = _call(fn, **avail)
+        roots = roots if isinstance(roots, tuple) else (roots,)
+        # The product over the leading-order roots (eqs. 142-145) vanishes on each −1 line.
+        return np.prod([eps / delta - r for r in roots], axis=0)
     raise GearRattleError(f"event must be one of {', '.join(EVENTS)} (got {event!r})")
 
 
