@@ -15,7 +15,7 @@ import json
 import math
 import sys
 
-FIG17 = dict(delta=0.5e-4, eps=1e-4, beta=6e-4, kappa=1e8)
+from .params import FIG17  # the paper's Fig. 17 parameters: the defaults
 
 
 def _number(name, lo=0.0, strict=True):

@@ -47,6 +47,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from .errors import GearRattleError
+from .params import FIG17, positive
 from .generated import model_math as _gm
 from .generated import model_numpy as _gn
 
@@ -785,13 +786,11 @@ class _Engine:
 
 # --------------------------------------------------------------------------- validation
 def _check_positive_finite(name, x, rng="(0, ∞)"):
+    # One validator for the whole package (params.positive); the range text is ours.
     try:
-        xf = float(x)
-    except (TypeError, ValueError):
-        raise GearRattleError(f"{name} must be a number in {rng}, got {x!r}") from None
-    if not math.isfinite(xf) or xf <= 0:
-        raise GearRattleError(f"{name} must be a finite number in {rng}, got {x!r}")
-    return xf
+        return positive(name, x)
+    except GearRattleError:
+        raise GearRattleError(f"{name} must be a finite number in {rng}, got {x!r}") from None
 
 
 def _validate(delta, eps, beta, kappa, y0, v0, t0, periods, r):
@@ -959,7 +958,6 @@ def classify(traj: Trajectory, tail: int | None = None, m_max: int = 12, rtol: f
 
 
 # --------------------------------------------------------------------------- public API
-FIG17 = dict(delta=5e-5, eps=1e-4, beta=6e-4, kappa=1e8)
 
 
 def simulate(delta: float = FIG17["delta"], eps: float = FIG17["eps"], beta: float = FIG17["beta"],
