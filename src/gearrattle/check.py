@@ -42,6 +42,10 @@ def check(family="P10", m=1, phase="out", *, eps1=2.0, beta1=12.0, kappa1=None, 
         from .errors import GearRattleError
         raise GearRattleError("deltas needs at least 3 values to fit an order")
     fam = families.get(family, "impact" if kappa1 is None else "pwl")
+    if not fam.has_expansion(phase, m):
+        from .errors import GearRattleError
+        raise GearRattleError(f"no δ-expansion is generated for {fam.family} with the {fam.model} model yet: "
+                              "nothing to check (its orbits are solved exactly by `orbits`)")
     rows = {u: {n: [] for n in range(fam.order + 1)} for u in fam.unknowns}
     exact = []
     for d in deltas:
