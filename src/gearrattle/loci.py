@@ -121,6 +121,8 @@ def _orbit_seed(fam, m, phase, event, p: Params):
             return dict(phi=phi, v=v)
         sig = math.pi / math.sqrt(2 * p.kappa)
         return dict(phi=phi - sig / 2, sigma=sig, va=v, vb=v)
+    if not fam.has_expansion(phase, m):
+        return fam.seed_from_impact(phase, m, p)
     return {u: float(fam.expansion(u, phase, m, p)) for u in fam.unknowns}
 
 
