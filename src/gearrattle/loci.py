@@ -36,6 +36,17 @@ def _call(fn, **avail):
 
 def asymptotic_condition(fam, m, phase, event, delta, eps, beta):
     """g(δ, ε, β) whose zero is the asymptotic locus (vectorised over numpy arrays)."""
+    try:
+        return _asymptotic_condition(fam, m, phase, event, delta, eps, beta)
+    except GearRattleError:
+        if fam.model != "pwl":
+            raise
+        # The PWL and impacting loci agree to leading order (sections 6.2.3, 7.2): use the
+        # impacting line where the PWL module emits none; the exact solve is the PWL one.
+        return _asymptotic_condition(families.get(fam.family, "impact"), m, phase, event, delta, eps, beta)
+
+
+def _asymptotic_condition(fam, m, phase, event, delta, eps, beta):
     mod = fam.np
     parity = "odd" if m % 2 else "even"
     avail = dict(epsilon1=eps / delta, beta1=beta / delta, kappa1=0, m=m, delta=delta, beta=beta, epsilon=eps)
