@@ -65,30 +65,21 @@ def _save(fig, path):
     fig.savefig(path.with_suffix(".pdf"), metadata={"CreationDate": None, "Producer": None, "Creator": None})
 
 
-def fig9(out, beta=FIG17["beta"], progress=None):
-    """P(m,1,0), impacting model, m odd: fold and grazing lines (Fig. 9)."""
-    data = loci_data("P10", (1, 3), beta, progress=progress)
-    _plot_loci(data, f"Fig. 9: P(m,1,0), m odd, β = {beta:g}", Path(out) / "fig9", beta)
-    return data
+def _diagram(name, family, ms, label):
+    """One two-parameter diagram (Figs. 9, 10, 13, 14): every line of ``family`` for ``ms``."""
+    def draw(out, beta=FIG17["beta"], progress=None):
+        data = loci_data(family, ms, beta, progress=progress)
+        _plot_loci(data, f"Fig. {name[3:]}: {label}, β = {beta:g}", Path(out) / name, beta)
+        return data
+    draw.__name__ = name
+    draw.__doc__ = f"{label}: fold, grazing and period-doubling lines, exact over asymptotic (Fig. {name[3:]})."
+    return draw
 
 
-def fig10(out, beta=FIG17["beta"], progress=None):
-    """P(m,1,0), impacting model, m even (Fig. 10)."""
-    data = loci_data("P10", (2, 4), beta, progress=progress)
-    _plot_loci(data, f"Fig. 10: P(m,1,0), m even, β = {beta:g}", Path(out) / "fig10", beta)
-    return data
-
-
-def fig13(out, beta=FIG17["beta"], progress=None):
-    data = loci_data("P11", (1, 3), beta, progress=progress)
-    _plot_loci(data, f"Fig. 13: P(m,1,1), m odd, β = {beta:g}", Path(out) / "fig13", beta)
-    return data
-
-
-def fig14(out, beta=FIG17["beta"], progress=None):
-    data = loci_data("P11", (2, 4), beta, progress=progress)
-    _plot_loci(data, f"Fig. 14: P(m,1,1), m even, β = {beta:g}", Path(out) / "fig14", beta)
-    return data
+fig9 = _diagram("fig9", "P10", (1, 3), "P(m,1,0), impacting model, m odd")
+fig10 = _diagram("fig10", "P10", (2, 4), "P(m,1,0), impacting model, m even")
+fig13 = _diagram("fig13", "P11", (1, 3), "P(m,1,1), impacting model, m odd")
+fig14 = _diagram("fig14", "P11", (2, 4), "P(m,1,1), impacting model, m even")
 
 
 def fig15_data(beta=FIG17["beta"], ms=(1, 2, 3, 4), n=160):
