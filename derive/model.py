@@ -215,8 +215,7 @@ def build():
         mod.add(f"{regime}_state", args, state,
                 f"(y, y') at t0 + s on a {regime} leg entered at t0 in (y0, v0); flow (*) of derive/model.py.",
                 optimise=regime != "freeplay")
-        jac = f.jacobian if regime == "freeplay" else f.jacobian
-        mod.add(f"{regime}_jacobian", [s, delta] + ([] if regime == "freeplay" else [kappa]), jac,
+        mod.add(f"{regime}_jacobian", [s, delta] + ([] if regime == "freeplay" else [kappa]), f.jacobian,
                 "Flow Jacobian Φ(s) row-major, eq. (45)" if regime == "freeplay"
                 else "Flow Jacobian Φ₂(s) row-major, eq. (47) in real form")
         b.formula(f"{regime} particular solution", "y_p(t)", f.particular[0])
