@@ -1,9 +1,13 @@
 """``python -m derive``: regenerate generated/ (or, with --check, diff against it).
 
 Each derive module listed in FAMILIES has a ``build()`` returning a
-:class:`derive.build.Build`; this entry point runs them in order, writes every
-module through derive/emit.py, and adds REPORT.md (the derived formulas, LaTeX) and
+:class:`derive.build.Build`; this entry point runs them, renders every module
+through derive/emit.py, and adds REPORT.md (the derived formulas, LaTeX) and
 ERRATA.md (the paper's printed formulas against the derivation).
+
+The families are independent sympy computations, so they run in worker processes
+(one per core, longest first); their results are put back in FAMILIES order, so the
+output does not depend on which worker finished first.
 """
 
 from __future__ import annotations
@@ -11,27 +15,52 @@ from __future__ import annotations
 import argparse
 import difflib
 import importlib
+import multiprocessing
+import os
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 from . import emit
-from .build import Build
 
 FAMILIES = ("model", "p10_impact", "p10_pwl", "p11_impact", "p11_pwl")
+#: Measured seconds per family (build + rendering) on the 2-core machine: only the
+#: scheduling order uses them, longest first, so that the workers finish together.
+COST = {"model": 25, "p10_impact": 45, "p10_pwl": 50, "p11_impact": 80, "p11_pwl": 95}
 
 
-def run_all(progress=print) -> Build:
-    total = Build()
+def _build(name: str):
+    """Build one family and render its modules (in a worker: sympy objects stay there)."""
+    t0 = time.perf_counter()
+    b = importlib.import_module(f"derive.{name}").build()
+    files = emit.render(b.modules)
+    return name, [m.name for m in b.modules], files, b.report, b.errata, time.perf_counter() - t0
+
+
+def run_all(progress=print, jobs: int | None = None):
+    """Every family's (module names, rendered files, report lines, errata rows), in FAMILIES order."""
+    jobs = jobs or min(len(os.sched_getaffinity(0)), len(FAMILIES))
+    order = sorted(FAMILIES, key=lambda n: -COST.get(n, 0))
+    done = {}
+    if jobs > 1:
+        # fork: the workers inherit this interpreter (and its hash seed, see tests/test_derive.py).
+        with multiprocessing.get_context("fork").Pool(jobs) as pool:
+            for res in pool.imap_unordered(_build, order):
+                done[res[0]] = res
+                progress(f"derive: {res[0]} done in {res[-1]:.1f} s")
+    else:
+        for name in order:
+            done[name] = _build(name)
+            progress(f"derive: {name} done in {done[name][-1]:.1f} s")
+    names, files, report, errata = [], {}, [], []
     for name in FAMILIES:
-        t0 = time.perf_counter()
-        b = importlib.import_module(f"derive.{name}").build()
-        total.modules += b.modules
-        total.report += b.report
-        total.errata += b.errata
-        progress(f"derive: {name} done in {time.perf_counter() - t0:.1f} s")
-    return total
+        _, mods, fs, rep, err, _ = done[name]
+        names += mods
+        files.update(fs)
+        report += rep
+        errata += err
+    return names, files, report, errata
 
 
 def errata_markdown(rows) -> str:
@@ -50,16 +79,16 @@ def report_markdown(lines) -> str:
             "Equation numbers are the paper's.\n" + "\n".join(lines) + "\n")
 
 
-def generate(out: Path, progress=print) -> None:
-    b = run_all(progress)
-    extra = {"REPORT.md": report_markdown(b.report), "ERRATA.md": errata_markdown(b.errata)}
-    emit.write_tree(b.modules, extra, out)
+def generate(out: Path, progress=print, jobs: int | None = None) -> None:
+    names, files, report, errata = run_all(progress, jobs)
+    extra = {"REPORT.md": report_markdown(report), "ERRATA.md": errata_markdown(errata)}
+    emit.write_files(names, files, extra, out)
 
 
-def check(target: Path) -> int:
+def check(target: Path, jobs: int | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         fresh = Path(tmp) / "generated"
-        generate(fresh, progress=lambda *_: None)
+        generate(fresh, progress=lambda *_: None, jobs=jobs)
         stale = 0
         names = sorted({p.name for p in fresh.iterdir()} | {p.name for p in target.glob("*") if p.is_file()})
         for name in names:
@@ -81,16 +110,20 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, help="write the generated tree here")
     ap.add_argument("--check", type=Path, help="regenerate into a temporary folder and diff against this tree")
     ap.add_argument("--force", action="store_true", help="regenerate even if the sources are unchanged")
+    ap.add_argument("--jobs", type=int, default=None,
+                    help="worker processes (default: one per core; the output is the same for any value)")
     a = ap.parse_args(argv)
+    if a.jobs is not None and a.jobs < 1:
+        ap.error(f"--jobs must be a positive integer (got {a.jobs})")
     if a.check:
-        return check(a.check)
+        return check(a.check, a.jobs)
     out = a.out or Path("generated")
     init = out / "__init__.py"
     if not a.force and init.exists() and f"SOURCE_HASH = {emit.source_hash()!r}" in init.read_text():
         print("derive: generated/ is up to date with derive/ (use --force to regenerate)")
         return 0
     t0 = time.perf_counter()
-    generate(out)
+    generate(out, jobs=a.jobs)
     print(f"derive: wrote {out}/ in {time.perf_counter() - t0:.1f} s")
     return 0
 

@@ -231,6 +231,7 @@ def grazing_lines():
     return out
 
 
+@lru_cache(maxsize=None)
 def eps2_consistency():
     """Eqs. (137)-(140): ε = ε₂δ², β = β₁δ.
 
@@ -260,6 +261,24 @@ def eps2_consistency():
         assert not bound.has(eps2)
         out[parity] = {"sin": _back(s0, p), "eps2_min": _back(bound, p),
                        "v1_1": _back(lead[a], p), "v2_1": _back(lead[b], p)}
+    return out
+
+
+def eps2_phases(sin: sp.Expr) -> dict:
+    """The two roots φ₀ ∈ [0, ½] of sin 2πφ₀ = s (eq. 138): the one that tends to 0 as
+    ε₂ → ∞ (s → 0) continues the in-phase orbit, the one that tends to ½ the out-of-phase."""
+    a = sp.asin(sin) / (2 * pi)
+    return {"in": a, "out": sp.Rational(1, 2) - a}
+
+
+def eps2_coefficients(e2) -> dict:
+    """{(phase, parity): {name: [δ⁰, δ¹ coefficients]}} of the orbit with ε = ε₂δ² (eq. 137):
+    φ₀ from (138), ψ₀ = φ₀ + m/2, v = δ·v₁ from the O(δ) equations."""
+    out = {}
+    for parity, r in e2.items():
+        for phase, phi0 in eps2_phases(r["sin"]).items():
+            out[(phase, parity)] = {"phi": [phi0], "psi": [phi0 + m / 2],
+                                    "v1": [sp.Integer(0), r["v1_1"]], "v2": [sp.Integer(0), r["v2_1"]]}
     return out
 
 
@@ -307,7 +326,8 @@ def build() -> Build:
     mod = Module("p11_impact", "P(m,1,1) orbits, impacting model: paper section 7.1", "p11_impact.py")
     mod.constants.update(FAMILY="P11", MODEL="impact", UNKNOWNS=("phi", "psi", "v1", "v2"), ORDER=ORDER,
                          LEG_REGIMES=("freeplay", "freeplay"), PHASES=("in", "out"),
-                         SCALED_ARGS=("epsilon1", "beta1", "m"), PARITY_SPLIT=True)
+                         SCALED_ARGS=("epsilon1", "beta1", "m"), PARITY_SPLIT=True,
+                         SCALED2_ARGS=("epsilon2", "beta1", "m"))
     X = list(UNKNOWNS)
     R = [_reduce(r) for r in ITINERARY.residuals]
     b.heading("P(m,1,1), impacting model (section 7.1)")
@@ -354,8 +374,9 @@ def build() -> Build:
                 f"ε₁ = ε/δ on the −1 lines at leading order ({phase}-phase, m {parity}): eqs. (142)-(145).")
         mod.add(f"fold_eps1_{phase}_{parity}", [beta1, m], L["fold"],
                 f"ε₁ = ε/δ on the +1 lines at leading order ({phase}-phase, m {parity}): eqs. (146)-(149).")
-        mod.add(f"graze_beta_{phase}_{parity}_coeffs", [eps1, m], graze[(phase, parity)],
-                f"β₁ = β/δ where v₂ = 0 (grazing of y = −β), coefficients of δ⁰, δ¹: eqs. (133)-(136).")
+        # Same contract as P(m,1,0): β = Σ c_k δᵏ with c_k(ε₁, m), so β = β₁δ shifts one order.
+        mod.add(f"graze_beta_{phase}_{parity}_coeffs", [eps1, m], [sp.Integer(0), *graze[(phase, parity)]],
+                f"β where v₂ = 0 (grazing of y = −β), coefficients of δ⁰…δ²: eqs. (133)-(136).")
         b.formula(f"(142)-(145) −1 lines, {phase}-phase, m {parity}", r"\epsilon",
                   sp.Matrix([r.subs(beta1, beta / delta) * delta for r in L["pd"]]).applyfunc(sp.expand))
         b.formula(f"(146)-(149) +1 lines, {phase}-phase, m {parity}", r"\epsilon",
@@ -372,6 +393,11 @@ def build() -> Build:
         mod.add(f"fold_eps_{parity}", [delta, beta, m], fold_eps,
                 f"Existence bound ε > … (cyclic fold, ε ~ δ²), m {parity}: eq. ({139 if parity == 'odd' else 140}).")
         b.formula(f"(138) m {parity}", r"\sin 2\pi\phi_0", r["sin"])
+    for (phase, parity), cs in sorted(eps2_coefficients(e2).items()):
+        for name in UNKNOWNS:
+            mod.add(f"{name.name}_{phase}_{parity}_eps2_coeffs", [eps2, beta1, m], cs[name.name],
+                    f"Coefficients of δ⁰… of {name.name} ({phase}-phase, m {parity}) with ε = ε₂δ², β = β₁δ "
+                    f"(eq. 137): leading order, φ₀ from (138).")
         b.formula(f"({139 if parity == 'odd' else 140}) existence, m {parity}", r"\epsilon_{min}", fold_eps)
     b.modules.append(mod)
     b.errata += errata(ex, Mono, lines, graze, e2)

@@ -4,8 +4,7 @@ Only the generated modules and mpmath are used (the runtime integrates the famil
 later). Key verified results (ε = ε₁δ, β = β₁δ, δ = 10⁻³ … 1.25·10⁻⁴):
 - (117)-(132): every printed truncation has error O(δ³), not O(δ²): the δ²
   coefficients vanish, in all four cases, m = 1…4;
-- (142)-(145): the exact −1 locus approaches the asymptotic line with ε-distance O(δ²);
-- (146)-(149): the exact +1 locus likewise;
+- (142)-(145): the exact −1 locus approaches the asymptotic line with ε-distance O(δ³);
 - stability from the multipliers of (141) agrees with direct iteration of the exact
   impact map (closed-form freeplay flow, impact times by findroot).
 """

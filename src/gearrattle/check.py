@@ -31,47 +31,54 @@ def fitted_slope(deltas, errors) -> float:
     return float(np.polyfit(np.log(d[ok]), np.log(e[ok]), 1)[0])
 
 
-def check(family="P10", m=1, phase="out", *, eps1=2.0, beta1=12.0, kappa1=None, deltas=DEFAULT_DELTAS,
-          digits=40) -> dict:
-    """Error table of each unknown's expansion, truncated at every order, with fitted slopes."""
+def check(family="P10", m=1, phase="out", *, eps1=2.0, beta1=12.0, kappa1=None, eps2=None,
+          deltas=DEFAULT_DELTAS, digits=40) -> dict:
+    """Error table of each unknown's expansion, truncated at every order, with fitted slopes.
+
+    With ``eps2`` the fold scaling ε = ε₂δ², β = β₁δ of eq. (137) is used instead of
+    ε = ε₁δ (P(m,1,1) only: its leading-order orbit there has φ₀ from eq. 138).
+    """
+    from .errors import GearRattleError
     m = whole("m", m, 1, 64)
-    eps1, beta1 = positive("eps1", eps1), positive("beta1", beta1)
+    beta1 = positive("beta1", beta1)
+    eps1 = positive("eps1", eps1) if eps2 is None else None
+    eps2 = positive("eps2", eps2, allow_none=True)
     kappa1 = positive("kappa1", kappa1, allow_none=True)
     deltas = [positive("delta", d) for d in deltas]
     if len(deltas) < 3:
-        from .errors import GearRattleError
         raise GearRattleError("deltas needs at least 3 values to fit an order")
     fam = families.get(family, "impact" if kappa1 is None else "pwl")
-    if not fam.has_expansion(phase, m):
-        from .errors import GearRattleError
-        raise GearRattleError(f"no δ-expansion is generated for {fam.family} with the {fam.model} model yet: "
-                              "nothing to check (its orbits are solved exactly by `orbits`)")
-    rows = {u: {n: [] for n in range(fam.order + 1)} for u in fam.unknowns}
+    scaling = 1 if eps2 is None else 2
+    if not fam.has_expansion(phase, m, scaling):
+        what = "δ-expansion" if scaling == 1 else "expansion in the ε = ε₂δ² scaling (eq. 137)"
+        raise GearRattleError(f"no {what} is generated for {fam.family} with the {fam.model} model: "
+                              "nothing to check" + (" (--eps2 applies to P11)" if scaling == 2 else ""))
+    rows = {u: {} for u in fam.unknowns}
     exact = []
     for d in deltas:
-        p = Params(d, eps1 * d, beta1 * d, None if kappa1 is None else kappa1 / d**2)
+        eps = eps1 * d if scaling == 1 else eps2 * d * d
+        p = Params(d, eps, beta1 * d, None if kappa1 is None else kappa1 / d**2)
         with mpmath.workdps(digits + 10):
+            cs = {u: fam.coefficients(u, phase, m, p, flavour="mp", scaling=scaling) for u in fam.unknowns}
+            dd = mpmath.mpf(d)
+            seed = {u: sum(c * dd**k for k, c in enumerate(cs[u])) for u in fam.unknowns}
             try:
-                x = solve_exact(fam, m, phase, p, digits=digits)
+                x = solve_exact(fam, m, phase, p, seed=seed, digits=digits)
             except NoOrbit as exc:
-                from .errors import GearRattleError
                 raise GearRattleError(f"no exact {fam.label(m)} {phase}-phase orbit at δ = {d:g}: {exc}") from None
             exact.append({u: float(v) for u, v in x.items()})
             for u in fam.unknowns:
-                cs = fam.coefficients(u, phase, m, p, flavour="mp")
-                dd = mpmath.mpf(d)
                 partial = mpmath.mpf(0)
-                for n in range(fam.order + 1):
-                    partial += cs[n] * dd**n if n < len(cs) else 0
-                    rows[u][n].append(float(abs(x[u] - partial)))
+                for n, c in enumerate(cs[u]):
+                    partial += c * dd**n
+                    rows[u].setdefault(n, []).append(float(abs(x[u] - partial)))
     table = []
     for u in fam.unknowns:
-        for n in range(fam.order + 1):
-            errs = rows[u][n]
+        for n, errs in sorted(rows[u].items()):
             if max(errs) < 1e-25:
                 continue  # exact at this order (e.g. v = 2πδm, eq. 63)
             table.append({"unknown": u, "truncation": n, "errors": errs,
                           "fitted_order": fitted_slope(deltas, errs)})
     return {"family": fam.family, "model": fam.model, "type": fam.label(m), "phase": phase,
-            "scaling": {"eps1": eps1, "beta1": beta1, "kappa1": kappa1}, "deltas": list(deltas),
+            "scaling": {"eps1": eps1, "eps2": eps2, "beta1": beta1, "kappa1": kappa1}, "deltas": list(deltas),
             "digits": digits, "rows": table, "exact": exact}

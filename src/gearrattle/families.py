@@ -11,7 +11,10 @@ derive/ follows one contract, so that one runtime serves them all:
   ``jacobian`` (row-major ∂f/∂x); ``legs`` (per leg: entry time, y, y', duration);
   ``monodromy`` (row-major 2×2); ``fold_condition`` and ``pd_condition``;
 * ``<unknown>_<phase>[_<parity>]_coeffs(*SCALED_ARGS)``: coefficients of δ⁰, δ¹, …
-  of the δ-expansion of each unknown.
+  of the δ-expansion of each unknown;
+* optionally ``<unknown>_<phase>_<parity>_eps2_coeffs(*SCALED2_ARGS)``: the same in the
+  fold scaling ε = ε₂δ², β = β₁δ of eq. (137) (``scaling=2`` below);
+* ``graze_beta_<phase>[_<parity>]_coeffs(epsilon1, m)``: β = Σ c_k δᵏ on the grazing line.
 """
 
 from __future__ import annotations
@@ -73,27 +76,28 @@ class Family:
     def parity(self, m: int) -> str | None:
         return ("odd" if m % 2 else "even") if getattr(self.np, "PARITY_SPLIT", False) else None
 
-    def coeff_name(self, unknown: str, phase: str, m: int) -> str:
+    def coeff_name(self, unknown: str, phase: str, m: int, scaling: int = 1) -> str:
         p = self.parity(m)
-        return f"{unknown}_{phase}_{p}_coeffs" if p else f"{unknown}_{phase}_coeffs"
+        tail = "_eps2_coeffs" if scaling == 2 else "_coeffs"
+        return f"{unknown}_{phase}_{p}{tail}" if p else f"{unknown}_{phase}{tail}"
 
-    def scaled_args(self, params, m: int) -> list:
+    def scaled_args(self, params, m: int, scaling: int = 1) -> list:
         sc = {**params.scaled(), "m": m}
-        return [sc[a] for a in self.np.SCALED_ARGS]
+        return [sc[a] for a in (self.np.SCALED2_ARGS if scaling == 2 else self.np.SCALED_ARGS)]
 
-    def coefficients(self, unknown: str, phase: str, m: int, params, flavour="np"):
+    def coefficients(self, unknown: str, phase: str, m: int, params, flavour="np", scaling: int = 1):
         mod = self.np if flavour == "np" else self.mp
-        fn = getattr(mod, self.coeff_name(unknown, phase, m))
-        args = self.scaled_args(params, m)
+        fn = getattr(mod, self.coeff_name(unknown, phase, m, scaling))
+        args = self.scaled_args(params, m, scaling)
         if flavour == "mp":
             import mpmath
             args = [mpmath.mpf(a) if not isinstance(a, int) else a for a in args]
         c = fn(*args)
         return c if isinstance(c, tuple) else (c,)
 
-    def expansion(self, unknown, phase, m, params, order=None, flavour="np"):
+    def expansion(self, unknown, phase, m, params, order=None, flavour="np", scaling: int = 1):
         """Σ_{k ≤ order} c_k δᵏ: the asymptotic value of one unknown (eq. 36)."""
-        cs = self.coefficients(unknown, phase, m, params, flavour)
+        cs = self.coefficients(unknown, phase, m, params, flavour, scaling)
         order = len(cs) - 1 if order is None else min(order, len(cs) - 1)
         d = params.delta
         if flavour == "mp":
@@ -101,8 +105,8 @@ class Family:
             d = mpmath.mpf(d)
         return horner(cs[: order + 1], d)
 
-    def has_expansion(self, phase: str, m: int) -> bool:
-        return hasattr(self.np, self.coeff_name(self.unknowns[0], phase, m))
+    def has_expansion(self, phase: str, m: int, scaling: int = 1) -> bool:
+        return hasattr(self.np, self.coeff_name(self.unknowns[0], phase, m, scaling))
 
     def seed_from_impact(self, phase: str, m: int, params) -> dict:
         """A PWL seed from the impacting orbit of the same type (section 6.2: the two agree

@@ -191,7 +191,10 @@ def one_orbit(fam, m, phase, params, exact=False, digits=30) -> Orbit | None:
     # Without a generated expansion there is no asymptotic answer to report: say so.
     use_exact = exact or not has_exp
     values = ex if use_exact else asym
-    lam = multipliers(fam, values, m, params, exact=use_exact)
+    # Stability always from the verified exact root: the monodromy is far more sensitive
+    # than the orbit — Φ₂(σ) turns by ωσ with ω ~ √(2κ), so an O(δ²) error in a contact
+    # time is an O(1) error in the PWL multipliers (P(m,1,1) is expanded to δ¹ only).
+    lam = multipliers(fam, ex, m, params, exact=True)
     stable = max(abs(z) for z in lam) < 1
     method = "exact" if exact else ("asymptotic" if has_exp else "exact (seeded by the impacting orbit)")
     return Orbit(fam.family, fam.model, m, phase, {k: float(v) for k, v in values.items()}, lam, stable,

@@ -74,8 +74,9 @@ class Params:
         return w
 
     def scaled(self) -> dict:
-        """The O(1) parameters of eqs. (26)-(28): β₁ = β/δ, ε₁ = ε/δ, κ₁ = κδ²."""
-        out = dict(epsilon1=self.eps / self.delta, beta1=self.beta / self.delta)
+        """The O(1) parameters of eqs. (26)-(28): β₁ = β/δ, ε₁ = ε/δ, κ₁ = κδ²; and ε₂ = ε/δ²
+        of the fold scaling (68), (137)."""
+        out = dict(epsilon1=self.eps / self.delta, beta1=self.beta / self.delta, epsilon2=self.eps / self.delta**2)
         if self.kappa is not None:
             out["kappa1"] = self.kappa * self.delta**2
         return out
