@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 import sympy as sp
-from sympy.codegen.rewriting import optimize, optims_c99
+from sympy.codegen.rewriting import expm1_opt, log1p_opt, optimize
 from sympy.printing.numpy import NumPyPrinter
 from sympy.printing.pycode import MpmathPrinter, PythonCodePrinter
 
@@ -47,6 +47,7 @@ class Function:
     doc: str
     #: Rewrite exp(x) − 1 as expm1 etc.; off for expressions already cancellation-free.
     optimise: bool = True
+    _prepared: Any = field(default=None, repr=False, compare=False)
 
 
 @dataclass
@@ -116,10 +117,23 @@ def _arg_name(a: sp.Symbol) -> str:
     return a.name
 
 
+#: The rewrites of sympy's optims_c99 that matter in Python: exp(x) − 1 → expm1(x) and
+#: log(1 + x) → log1p(x) keep small arguments accurate (exp2/log2 have nothing to do here,
+#: and matching them costs as much as these).
+OPTIMS = (expm1_opt, log1p_opt)
+
+
+def _prepare(fn: Function):
+    """Rewrite and cse once per function: the three flavours print the same tree."""
+    if fn._prepared is None:
+        exprs = [optimize(e, OPTIMS) if fn.optimise else e for e in fn.exprs]
+        fn._prepared = sp.cse(exprs, symbols=sp.numbered_symbols("_x"), order="canonical")
+    return fn._prepared
+
+
 def _function_code(fn: Function, flavour: str) -> str:
     printer = PRINTERS[flavour](settings={"fully_qualified_modules": True, "standard": "python3"})
-    exprs = [optimize(e, optims_c99) if fn.optimise else e for e in fn.exprs]
-    subs, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("_x"), order="canonical")
+    subs, reduced = _prepare(fn)
     args = ", ".join(_arg_name(a) for a in fn.args)
     lines = [f"def {fn.name}({args}):", f'    """{fn.doc}"""']
     for sym, val in subs:

@@ -344,6 +344,36 @@ def _substitute(c: sp.Expr, sol: Mapping[sp.Symbol, sp.Expr]) -> sp.Expr:
     return sp.expand(sp.numer(sp.cancel(sp.together(e))))
 
 
+def _radicals_as_symbols(eqs: list[sp.Expr]):
+    """Rename fractional powers (√2, √κ₁, κ₁^(−1/2)) as powers of new positive symbols.
+
+    linsolve works in the smallest domain holding the coefficients: with √κ₁ beside κ₁
+    that is sympy's EX domain, which simplifies every intermediate entry (minutes for
+    the eight PWL P(m,1,1) unknowns); with κ₁ = r² the coefficients are rational
+    functions of (π, r, …) and row reduction is polynomial arithmetic. Returns the
+    renamed equations and the map back.
+    """
+    roots: dict[sp.Expr, set[int]] = {}
+    for e in eqs:
+        for a in e.atoms(sp.Pow):
+            if a.exp.is_Rational and not a.exp.is_Integer:
+                roots.setdefault(a.base, set()).add(int(a.exp.q))
+    fwd, back = {}, {}
+    for i, (b, qs) in enumerate(sorted(roots.items(), key=lambda kv: sp.default_sort_key(kv[0]))):
+        q = int(sp.ilcm(*qs)) if len(qs) > 1 else next(iter(qs))
+        r = sp.Symbol(f"_root{i}", positive=True)
+        back[r] = b ** sp.Rational(1, q)
+        if b.is_Symbol:
+            fwd[b] = r**q
+        for e in eqs:
+            for a in e.atoms(sp.Pow):
+                if a.base == b and a.exp.is_Rational and not a.exp.is_Integer:
+                    fwd[a] = r ** int(a.exp * q)
+    if not fwd:
+        return eqs, {}
+    return [e.xreplace(fwd) for e in eqs], back
+
+
 def _solve_step(eqs: list[sp.Expr], targets: list[sp.Symbol]) -> list[dict]:
     """Solve one order's equations for its targets.
 
@@ -354,8 +384,9 @@ def _solve_step(eqs: list[sp.Expr], targets: list[sp.Symbol]) -> list[dict]:
     ``linsolve`` (exact rational-function arithmetic, no checking needed); anything else
     — the nonlinear leading order, a singular block — still goes to ``sp.solve``.
     """
+    renamed, back = _radicals_as_symbols(eqs)
     try:
-        A, rhs = sp.linear_eq_to_matrix(eqs, targets)
+        A, rhs = sp.linear_eq_to_matrix(renamed, targets)
     except (sp.polys.polyerrors.PolynomialError, ValueError):
         A = None
     if A is not None and not any(A.has(t) or rhs.has(t) for t in targets):
@@ -363,7 +394,7 @@ def _solve_step(eqs: list[sp.Expr], targets: list[sp.Symbol]) -> list[dict]:
         if isinstance(sol, sp.FiniteSet) and len(sol) == 1:
             (vals,) = sol.args
             if not any(v.has(*targets) for v in vals):
-                return [dict(zip(targets, vals))]
+                return [{t: sp.factor(v).xreplace(back) for t, v in zip(targets, vals)}]
     return sp.solve(eqs, targets, dict=True)
 
 

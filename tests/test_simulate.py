@@ -198,3 +198,15 @@ def test_dense_output_and_strobe():
     assert tr.strobe[-1, 1] == pytest.approx(tr.final[1], abs=1e-18)
     y, v = tr.at(2.0)
     assert (y, v) == pytest.approx(tuple(tr.strobe[2, 1:]), abs=1e-18)
+
+
+def test_precision_is_local_to_the_run(fig17_impact):
+    """precision=30 runs at 30 digits without changing the caller's mpmath.mp.dps, and the
+    trajectory is still evaluated at 30 digits afterwards."""
+    import mpmath
+
+    _, ref = fig17_impact
+    assert mpmath.mp.dps == 15
+    y, v = ref.at(ref.final[0])
+    assert abs(y - ref.final[1]) < mpmath.mpf(10) ** -25 * B
+    assert mpmath.mp.dps == 15

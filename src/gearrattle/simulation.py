@@ -40,6 +40,7 @@ the energy E = g'² + 2κg², for which dE/ds = 2g'(±F − δg') gives √E(s) 
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
@@ -856,6 +857,15 @@ class Trajectory:
     dense: Any = None
     _strobe: Any = field(default=None, repr=False)
     _attractor: Any = field(default=None, repr=False)
+    #: decimal digits of an mpmath run: every later evaluation works at them too,
+    #: without touching the caller's global mpmath.mp.dps.
+    precision: int | None = None
+
+    def _digits(self):
+        if self.precision is None:
+            return contextlib.nullcontext()
+        import mpmath
+        return mpmath.workdps(self.precision)
 
     # Evaluate the trajectory at any time of the run from the itinerary of legs.
     def at(self, t):
@@ -868,7 +878,8 @@ class Trajectory:
         if i < 0:
             raise GearRattleError(f"t must lie in [{legs[0][0]}, {self.final[0]}], got {t}")
         _, reg, y, v, base, tau = legs[i]
-        return self._engine._state(reg, tau, (t - base) - tau, y, v)
+        with self._digits():
+            return self._engine._state(reg, tau, (t - base) - tau, y, v)
 
     @property
     def strobe(self):
@@ -887,7 +898,8 @@ class Trajectory:
                 if k == float(t_final):
                     out.append((float(k), float(self.final[1]), float(self.final[2])))
                     continue
-                yy, vv = self._engine._state(reg, tau, (k - base) - tau, y, v)
+                with self._digits():
+                    yy, vv = self._engine._state(reg, tau, (k - base) - tau, y, v)
                 out.append((float(k), float(yy), float(vv)))
             self._strobe = np.array(out, dtype=float).reshape(-1, 3)
         return self._strobe
@@ -979,20 +991,24 @@ def simulate(delta: float = FIG17["delta"], eps: float = FIG17["eps"], beta: flo
     if precision is None:
         bk = _FLOAT
         conv = float
+        digits = contextlib.nullcontext()
     else:
         import mpmath
 
-        mpmath.mp.dps = int(precision)
-        bk = _Backend("mpmath")
+        precision = int(precision)
+        digits = mpmath.workdps(precision)  # local: the caller's mpmath.mp.dps is left alone
         conv = mpmath.mpf
-    eng = _Engine(bk, delta, eps, beta, kappa, r, max_events)
-    t0n = conv(t0)
-    t_end = t0n + conv(periods)
-    final, events, legs, status = eng.run(t0n, conv(y0), conv(v0), t_end)
+    with digits:
+        if precision is not None:
+            bk = _Backend("mpmath")
+        eng = _Engine(bk, delta, eps, beta, kappa, r, max_events)
+        t0n = conv(t0)
+        t_end = t0n + conv(periods)
+        final, events, legs, status = eng.run(t0n, conv(y0), conv(v0), t_end)
     params = dict(delta=float(delta), eps=float(eps), beta=float(beta),
                   kappa=None if kappa is None else float(kappa), r=float(r))
     traj = Trajectory(params=params, final=final, events=events, legs=legs, status=status,
-                      permanent_contact=eng.permanent, _engine=eng)
+                      permanent_contact=eng.permanent, _engine=eng, precision=precision)
     if dense:
         per = 200 if dense is True else int(dense)
         tt = [float(t0n) + i / per for i in range(int(float(periods) * per) + 1)]
