@@ -203,6 +203,37 @@ def kappa_split(c):
     return sp.factor(ser.coeff(u, 0)), sp.factor(ser.coeff(u, 1))
 
 
+tau = sp.Symbol("tau", real=True)  # local time along the freeplay leg
+
+
+def minimum_displacement(branch, s0, order=ORDER - 1):
+    """The turning point of the freeplay leg and the grazing line β(δ), as eq. (69)-(71)
+    for the impacting model: the leg from (φ + σ, β, −v_b) has one minimum (eq. 37), at
+    local time τ = m/2 + O(δ), and it grazes y = −β when y(τ) − β = −2β.
+
+    Returns {parity: (τ coefficients, β coefficients)}; m = 2j + p as in
+    derive/p10_impact.py. Section 6.2.1 states (citing [7]) that this is the impacting
+    condition to leading order; here it is derived, with its first κ correction.
+    """
+    out = {}
+    j = sp.Symbol("j", integer=True, nonnegative=True)
+    for parity, p in (("odd", 1), ("even", 0)):
+        mm = 2 * j + p
+        known = {sym: Series([c.subs(m, mm) for c in coefficients(branch, name, s0)], 0, ORDER + 1)
+                 for sym, name in zip(UNKNOWNS, NAMES)}
+        y_leg, v_leg = [_trig_reduce(sp.expand(e.subs(m, mm))) for e in ITINERARY.leg_state(1, tau)]
+        (res,) = solve_orders([v_leg], [Ansatz(tau, 0, fixed={0: mm / 2})],
+                              {eps: eps1 * delta, kappa: kappa1 / delta**2}, delta, order, known=known)
+        taus = Series([res.get(sp.Symbol(f"tau_{k}"), mm / 2 if k == 0 else 0) for k in range(order + 1)],
+                      0, order + 1)
+        env = {delta: Series.var(), eps: Series([eps1], 1), kappa: Series([kappa1], -2), **known, tau: taus}
+        dy = expand(y_leg - beta, env, order + 3)
+        back = {j: (m - p) / 2}
+        out[parity] = ([sp.factor(taus.coeff(k).subs(back)) for k in range(order + 1)],
+                       [sp.factor(-dy.coeff(k).subs(back) / 2) for k in range(order + 1)])
+    return out
+
+
 # -- exact roots (for the order claims) -----------------------------------------------------
 
 class ExactRoots:
@@ -352,6 +383,26 @@ def build() -> Build:
                 f"Coefficients of δ⁰…δ^{nt - 1} of tr A₂ on the {phase}-phase orbit (ε = ε₁δ, κ = κ₁/δ²).")
         b.formula(f"6.2.2 tr A₂, {phase}-phase", r"\mathrm{tr}\,A_2", sum(ck * delta**k for k, ck in enumerate(tcs)) + sp.O(delta**nt))
         ex[phase]["_trace"] = tcs
+        # Grazing of y = −β by the freeplay leg (6.2.1, 6.2.3): same contract as p10_impact.
+        graze = minimum_displacement(ex[phase], s0)
+        imp_graze = PI.minimum_displacement(imp[phase])
+        for parity, (taus, betas) in sorted(graze.items()):
+            mod.add(f"graze_beta_{phase}_{parity}_coeffs", [eps1, kappa1, m], betas,
+                    f"β at which the {phase}-phase orbit (m {parity}) grazes y = −β: coefficients of "
+                    f"δ⁰…δ^{ORDER - 1} with ε = ε₁δ, κ = κ₁/δ²; the PWL counterpart of (70)-(71).")
+            mod.add(f"turning_time_{phase}_{parity}_coeffs", [eps1, kappa1, m], taus,
+                    f"Local time of the minimum of y on the freeplay leg (m {parity}), coefficients of "
+                    f"δ⁰…δ^{ORDER - 1}: the PWL counterpart of (69).")
+            line = sum(c * delta**k for k, c in enumerate(betas))
+            b.formula(f"grazing, {phase}-phase, m {parity}", r"\beta_{graze}",
+                      line.subs({eps1: eps / delta, kappa1: kappa * delta**2}) + sp.O(delta ** ORDER),
+                      note="the impacting (70)-(71) as derived plus the contact-time correction")
+            ib = [-c / 2 for c in imp_graze[parity][1]]
+            diff = [sp.factor(x - y) for x, y in zip(betas, ib)]
+            assert diff[0] == diff[1] == 0, diff  # leading order: the impacting line (6.2.1)
+            split = [kappa_split(c) for c in diff]
+            assert all(c0 == 0 for c0, _ in split), split  # → the impacting line as κ → ∞
+            ex[phase].setdefault("_graze", {})[parity] = (betas, diff)
 
     # 6.2.3 (2): multiplier −1 on the ε ~ δ branches, leading order.
     pd_eps1 = {ph: sp.solve(sp.factor(ex[ph]["_trace"][0] + 2), eps1) for ph in ("in", "out")}
@@ -573,6 +624,17 @@ def errata(ex, cs, s0, cg, R, J, Mono, det, imp, pd_eps1, fold_eps1, phi0_f, eps
                             "in-phase: tr > 2 for ε₁ > 0, a real multiplier > 1; out-of-phase: |tr| < 2 for "
                             "0 < ε₁ < 4π, a complex pair of modulus e^(−δm/2); same leading traces as (72); "
                             "iteration of the exact flow in tests/test_p10_pwl.py", "agrees"))
+    for phase in ("in", "out"):
+        for parity, (betas, diff) in sorted(ex[phase]["_graze"].items()):
+            rows.append(order_claim(
+                f"6.2.1 itinerary, {phase}-phase, m {parity}",
+                "the condition y > −β is 'the same to leading order' as the impacting one (stated, not shown; [7])",
+                f"β_graze^PWL − β_graze^imp = "
+                f"{sp.sstr(sp.simplify(sum(c * delta**k for k, c in enumerate(diff)).subs(kappa1, kappa * delta**2)))}"
+                " + O(δ³) (derived with ε = ε₁δ, κ = κ₁/δ²): equal at O(δ); the gap vanishes as κ → ∞",
+                "δ-expansion of the freeplay turning point on the PWL orbit (derive/p10_pwl.py "
+                "minimum_displacement) against the impacting (69)-(71) as derived",
+                "agrees"))
     rows.append(order_claim("6.2.3 (2)", "multiplier −1 only at ε = 4πδ",
                             f"leading tr + 2 = 0 at ε₁ ∈ {pd_eps1['out']} (out), {pd_eps1['in']} (in)",
                             "from the derived trace series", "agrees" if pd_eps1["out"] == [4 * pi] else "differs"))
