@@ -33,6 +33,12 @@ def run() -> list[dict]:
                      target="< 60 s (ratio < 1)"))
     rows.append(dict(name="make derive, nothing changed (s)", value=warm, unit="s", baseline=1.0, ratio=warm / 1.0,
                      target="< 1 s (ratio < 1)"))
+    # Issue 4: the P(m,1,1) derivations alone (build, i.e. expansions at the printed order
+    # and beyond, monodromy, loci, errata; without printing), one process each.
+    for fam in ("p11_impact", "p11_pwl"):
+        t = _wall([py, "-c", f"from derive import {fam}; {fam}.build()"])
+        rows.append(dict(name=f"derive {fam} build alone (s)", value=t, unit="s", baseline=60.0, ratio=t / 60.0,
+                         target="< 60 s (ratio < 1)"))
 
     # Throughput: asymptotic φ (eq. 66 to δ⁴) and the grazing line (eqs. 70-71) over 10⁶ points.
     from gearrattle.generated import p10_impact_numpy as N

@@ -14,6 +14,7 @@ import argparse
 import json
 import math
 import sys
+import textwrap
 
 from .params import FIG17  # the paper's Fig. 17 parameters: the defaults
 
@@ -128,13 +129,28 @@ def cmd_locate(a):
     print(f"{r['event']} of {r['type']} {r['phase']}-phase at {given}:")
     print(f"  {free} = {r['exact']}   (asymptotic line: {r['asymptotic']:.10g})")
     print("  orbit there: " + ", ".join(f"{k} = {v:.10g}" for k, v in r["orbit"].items()))
+    print(f"  verified: {r['check']}")
+    if r["event"] == "plus1":
+        print(f"  a cyclic fold of an imperfect pitchfork: ψ − φ − m/2 = {r['asymmetry']:.6g} there "
+              "(the symmetric expansion (119)-(120) is singular on (146))")
+    if not r["in_regime"]:
+        eps = r["eps"] if free == "eps" else r["given"]["eps"]
+        delta = r["given"]["delta"]
+        print(f"  note: ε = {eps:.6g} ≥ 4πδ = {4 * math.pi * delta:.6g}, outside the paper's regime "
+              "0 < ε < 4πδ (exact and verified all the same)")
     return 0
 
 
+def _counts(by):
+    return ", ".join(f"{k}: {n}" for k, n in sorted(by.items(), key=lambda kv: -kv[1]))
+
+
 def cmd_loci(a):
-    from .loci import loci
+    from .loci import EVENTS, LINE_EVENTS, loci
     progress = (lambda msg: print(msg, file=sys.stderr)) if a.exact and not a.json else None
-    lines = loci(a.family, a.m, a.beta, kappa=a.kappa, exact=a.exact, progress=progress)
+    # P(m,1,0) has no +1 line of its own: its multiplier +1 is the fold line (eq. 78).
+    events = EVENTS if a.family == "P11" else LINE_EVENTS
+    lines = loci(a.family, a.m, a.beta, kappa=a.kappa, exact=a.exact, events=events, progress=progress)
     if a.json:
         _json_out({"family": a.family, "m": a.m, "beta": a.beta, "kappa": a.kappa, "plane": "(eps, 4*pi*delta - eps)",
                    "lines": lines})
@@ -153,20 +169,28 @@ def cmd_loci(a):
         pts = [(d, e) for d, e in zip(ln["delta"], ln["eps"]) if math.isfinite(e)]
         if not pts:
             print(f"{ln['event']:6s} {ln['phase']:5s} {ln['method']:10s}: no points in 0 < ε < 4πδ")
-            continue
-        print(f"{ln['event']:6s} {ln['phase']:5s} {ln['method']:10s}: {len(pts)} points, δ from {pts[0][0]:.4g} "
-              f"to {pts[-1][0]:.4g}, ε from {min(e for _, e in pts):.4g} to {max(e for _, e in pts):.4g}")
+        else:
+            print(f"{ln['event']:6s} {ln['phase']:5s} {ln['method']:10s}: {len(pts)} points, δ from {pts[0][0]:.4g} "
+                  f"to {pts[-1][0]:.4g}, ε from {min(e for _, e in pts):.4g} to {max(e for _, e in pts):.4g}")
+        if ln["method"] == "exact":
+            print(f"{'':24s}{ln['tried']} tried: {ln['verified']} verified, {ln['rejected']} rejected"
+                  + (f" ({_counts(ln['rejected_by'])})" if ln["rejected"] else "")
+                  + f", {ln['unsolved']} unsolved" + (f" ({_counts(ln['unsolved_by'])})" if ln["unsolved"] else ""))
+        elif "note" in ln:
+            print(f"{'':24s}note: {ln['note']}")
     return 0
 
 
 def cmd_check(a):
     from .check import DEFAULT_DELTAS, check
     deltas = a.deltas or list(DEFAULT_DELTAS)
-    r = check(a.family, a.m, a.phase, eps1=a.eps1, beta1=a.beta1, kappa1=a.kappa1, deltas=deltas, digits=a.digits)
+    r = check(a.family, a.m, a.phase, eps1=a.eps1, beta1=a.beta1, kappa1=a.kappa1, eps2=a.eps2, deltas=deltas,
+              digits=a.digits)
     if a.json:
         _json_out(r)
         return 0
-    print(f"{r['type']} {r['phase']}-phase, {r['model']} model: ε = {a.eps1:g}δ, β = {a.beta1:g}δ"
+    scale = f"ε = {a.eps1:g}δ" if a.eps2 is None else f"ε = {a.eps2:g}δ² (fold scaling, eq. 137)"
+    print(f"{r['type']} {r['phase']}-phase, {r['model']} model: {scale}, β = {a.beta1:g}δ"
           + (f", κ = {a.kappa1:g}/δ²" if a.kappa1 else "") + f"; exact roots at {a.digits} digits")
     head = "unknown  truncated  " + "  ".join(f"δ={d:<9.3g}" for d in deltas) + "  fitted order"
     print(head)
@@ -250,7 +274,8 @@ def cmd_errata(a):
     from importlib.resources import files
     text = (files("gearrattle.generated") / "ERRATA.md").read_text()
     if a.json:
-        rows = [ln.strip("|").split(" | ") for ln in text.splitlines() if ln.startswith("| (") or ln.startswith("| 6.")]
+        rows = [ln.strip("|").split(" | ") for ln in text.splitlines()
+                if ln.startswith("| ") and not ln.startswith(("| equation ", "|---"))]
         _json_out([dict(zip(("equation", "printed", "derived", "evidence", "verdict"), [c.strip() for c in r])) for r in rows])
     else:
         print(text)
@@ -281,38 +306,63 @@ def build_parser():
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_orbits)
 
-    p = sub.add_parser("locate", help="solve the exact fold/graze/pd condition for one parameter",
+    p = sub.add_parser("locate", help="solve the exact fold/graze/pd/plus1 condition for one parameter",
                        description="Give two of --delta, --eps, --beta; the third is found from the exact "
-                       "gluing equations plus the bifurcation condition, seeded by the asymptotic line.")
+                       "gluing equations plus the bifurcation condition, seeded by the asymptotic line. "
+                       "Events: fold (multiplier +1; P(m,1,1): the ε ~ δ² cyclic fold, eqs. 139-140), graze "
+                       "(eqs. 69-71, 133-136), pd (multiplier −1, eqs. 142-145), plus1 (P(m,1,1) only: the "
+                       "multiplier +1 near the line (146), found by continuation in ψ − φ − m/2 because the "
+                       "expansion is singular there; also beyond ε = 4πδ, since inside 0 < ε < 4πδ that "
+                       "line has v₂ < 0). Every point's orbit is verified a posteriori (impact velocities "
+                       "> 0, correct itinerary, no extra boundary crossing); a point whose orbit fails is "
+                       "rejected with the reason (exit 2).")
     p.add_argument("--family", type=_family, default="P10")
     p.add_argument("--m", type=_whole("--m", 1, 64), default=1)
     p.add_argument("--phase", choices=("in", "out"), default="out")
-    p.add_argument("--event", choices=("fold", "graze", "pd"), default="fold")
+    p.add_argument("--event", choices=("fold", "graze", "pd", "plus1"), default="fold",
+                   help="fold, graze, pd or plus1 (default fold)")
     for name in ("delta", "eps", "beta"):
         p.add_argument(f"--{name}", type=_number(f"--{name}"), default=None)
-    p.add_argument("--kappa", type=_number("--kappa"), default=None)
+    p.add_argument("--kappa", type=_number("--kappa"), default=None, help="contact stiffness: PWL model")
     p.add_argument("--digits", type=_whole("--digits", 15, 500), default=30)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_locate)
 
-    p = sub.add_parser("loci", help="fold, grazing and period-doubling lines in the (ε, 4πδ−ε) plane")
+    p = sub.add_parser("loci", help="fold, grazing, period-doubling and +1 lines in the (ε, 4πδ−ε) plane",
+                       description="Asymptotic lines at fixed β for period m (P11: fold (139)-(140), grazing "
+                       "(133)-(136), period doubling (142)-(145), +1 (146)-(149)); --exact adds exact points "
+                       "along each line, drops those whose orbit fails the a-posteriori check and reports "
+                       "how many were rejected or not solved, and why.")
     p.add_argument("--family", type=_family, default="P10")
     p.add_argument("--m", type=_whole("--m", 1, 64), default=1)
     p.add_argument("--beta", type=_number("--beta"), default=FIG17["beta"])
     p.add_argument("--kappa", type=_number("--kappa"), default=None)
-    p.add_argument("--exact", action="store_true", help="also solve the exact conditions along each line")
+    p.add_argument("--exact", action="store_true",
+                   help="also solve the exact conditions along each line (verified points only)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--json", action="store_true")
     g.add_argument("--csv", action="store_true")
     p.set_defaults(func=cmd_loci)
 
-    p = sub.add_parser("check", help="expansion errors against exact roots, with fitted orders in δ")
+    p = sub.add_parser("check", help="expansion errors against exact roots, with fitted orders in δ",
+                       description=textwrap.fill("Solves the exact gluing equations with mpmath.findroot at --digits digits for "
+                       "each δ of --deltas, with ε = eps1·δ, β = beta1·δ (and κ = kappa1/δ² for the PWL model), "
+                       "eqs. (26)-(28), and prints the error of every unknown's expansion truncated after δⁿ with "
+                       "the fitted log-log slope: the order the truncation actually achieves (n + 1, or more where "
+                       "the next coefficient vanishes). --eps2 uses the fold scaling ε = eps2·δ² of eq. (137) "
+                       "instead (P11: leading-order orbit with φ₀ from eq. 138).", 78),
+                       epilog="examples:\n  gearrattle check --family P10 --m 2 --phase out\n"
+                              "  gearrattle check --family P11 --m 1 --phase in --eps1 3 --beta1 2\n"
+                              "  gearrattle check --family P11 --m 1 --phase in --eps2 2000 --beta1 2 --kappa1 10",
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--family", type=_family, default="P10")
     p.add_argument("--m", type=_whole("--m", 1, 64), default=1)
     p.add_argument("--phase", choices=("in", "out"), default="out")
     p.add_argument("--eps1", type=_number("--eps1"), default=2.0, help="ε = eps1·δ (default 2)")
     p.add_argument("--beta1", type=_number("--beta1"), default=12.0, help="β = beta1·δ (default 12)")
     p.add_argument("--kappa1", type=_number("--kappa1"), default=None, help="κ = kappa1/δ² (PWL model)")
+    p.add_argument("--eps2", type=_number("--eps2"), default=None,
+                   help="ε = eps2·δ² instead of eps1·δ: the fold scaling (137), P11 only")
     p.add_argument("--deltas", type=_number("--deltas"), nargs="+", default=None, help="δ values (≥ 3)")
     p.add_argument("--digits", type=_whole("--digits", 20, 500), default=40)
     p.add_argument("--json", action="store_true")

@@ -1,15 +1,47 @@
-"""Bifurcation loci: fold, grazing and period-doubling lines (sections 6.1.3, 7.1.3).
+"""Bifurcation loci: fold, grazing, period-doubling and +1 lines (sections 6.1.3, 7.1.3).
 
 Asymptotic lines come from the generated δ-expansions; exact points from
 ``mpmath.findroot`` on the exact gluing equations augmented by the bifurcation
-condition — multiplier +1 (fold, eq. 78), multiplier −1 (period doubling, eq. 76), or
-a freeplay turning point on the far boundary y(t̂) = −β, y'(t̂) = 0 (grazing,
-eqs. 69-71). Lines are drawn in the (ε, 4πδ − ε) plane of Fig. 6 at fixed β.
+condition — multiplier +1 (fold, eq. 78; P(m,1,1): the ε ~ δ² cyclic fold (139)-(140)
+and the +1 lines (146)-(149)), multiplier −1 (period doubling, eqs. 76, 142-145), or a
+grazing (P(m,1,0): a freeplay turning point on y = −β, eqs. 69-71; P(m,1,1): v₂ = 0,
+eqs. 133-136). Lines are drawn in the (ε, 4πδ − ε) plane of Fig. 6 at fixed β.
+
+The gluing equations are only necessary (section 5.2), so every exact point is checked
+a posteriori on its orbit (:func:`verify_point`: impact velocities > 0, each leg in its
+regime, no extra boundary crossing); a point whose orbit fails is rejected.
+
+The P(m,1,1) +1 line (146), m odd, in-phase — measured on the exact equations (m = 1,
+β₁ = β/δ = 6, δ = 10⁻⁶ … 10⁻³; m = 3, β₁ = 20 alike). The expansion (119)-(120) has the
+pole (m²π² − 4)ε − 16π²β = 0 on the line because there the symmetric orbit (ψ − φ = m/2
+at leading order) meets a pair of asymmetric ones: a pitchfork of the O(δ) equations,
+made imperfect by the higher orders. With the asymmetry D = ψ − φ − m/2 as the
+continuation parameter, ε₁ − ε₁* ≈ cD² − h/D along the exact orbits, h ∝ δ
+(c ≈ 1.0·10³, h ≈ 8.8·10⁻⁵ at δ = 10⁻⁴):
+
+* the in-phase orbit followed up from ε < ε* (the one born at the cyclic fold (139))
+  crosses the line with no multiplier +1: it turns smoothly into an asymmetric orbit
+  (D > 0, ε monotone in D) and tr − 1 − det stays < 0 (least |·| ≈ 2.8·10⁻³ at
+  δ = 10⁻⁴);
+* the +1 point is a cyclic fold just beyond the line, ε_f > ε*, where the
+  near-symmetric orbit coming down from ε > ε* (D < 0, a saddle) meets an asymmetric
+  one; its multipliers are 1 and e^(−δm). D_f ≈ −(h/2c)^(1/3) = O(δ^(1/3)) and
+  ε_f − ε* = O(δ^(5/3)): D_f = −7.62·10⁻⁴, −1.64·10⁻³, −3.54·10⁻³, −7.62·10⁻³ and
+  (ε_f − ε*)/δ = 0.00173, 0.00804, 0.0373, 0.173 at δ = 10⁻⁶, 10⁻⁵, 10⁻⁴, 10⁻³ (fitted
+  slopes 0.3333, 0.6666). The expansion's own D is O(δ/(ε − ε*)): a poor seed there,
+  so :func:`_plus1_fold` continues the exact orbit in D instead.
+* Inside 0 < ε < 4πδ the line needs β₁ < (m²π² − 4)/4π, which is exactly where (133)
+  fails: on (146) v₂₁ = 4β₁mπ²/(m²π² − 4) − mπ, zero where ε₁* = 4π. So in the paper's
+  regime the +1 point belongs to an orbit with v₂ < 0 and is rejected (at finite δ too:
+  m = 1, β = 6·10⁻⁴, v₂ turns positive only at β₁ ≈ 0.466, where ε_f > 4πδ already);
+  verified +1 points all have ε > 4πδ and are reported with ``in_regime = False``.
 """
 
 from __future__ import annotations
 
 import math
+import re
+from types import SimpleNamespace
 
 import mpmath
 import numpy as np
@@ -17,10 +49,12 @@ import numpy as np
 from . import families
 from .errors import GearRattleError
 from .generated import model_mpmath as flow_mp
+from .orbits import NoOrbit, solve_exact, verify_itinerary
 from .params import Params, positive, whole
 
-EVENTS = ("fold", "graze", "pd")
-
+EVENTS = ("fold", "graze", "pd", "plus1")
+#: What :func:`loci` draws unless asked: the lines every two-parameter figure styles.
+LINE_EVENTS = ("fold", "graze", "pd")
 
 # -- asymptotic lines ----------------------------------------------------------------
 
@@ -34,22 +68,24 @@ def _call(fn, **avail):
     return fn(*[avail[a] for a in inspect.signature(fn).parameters])
 
 
-def asymptotic_condition(fam, m, phase, event, delta, eps, beta):
+def asymptotic_condition(fam, m, phase, event, delta, eps, beta, kappa=None):
     """g(δ, ε, β) whose zero is the asymptotic locus (vectorised over numpy arrays)."""
     try:
-        return _asymptotic_condition(fam, m, phase, event, delta, eps, beta)
+        return _asymptotic_condition(fam, m, phase, event, delta, eps, beta, kappa)
     except GearRattleError:
         if fam.model != "pwl":
             raise
         # The PWL and impacting loci agree to leading order (sections 6.2.3, 7.2): use the
         # impacting line where the PWL module emits none; the exact solve is the PWL one.
-        return _asymptotic_condition(families.get(fam.family, "impact"), m, phase, event, delta, eps, beta)
+        return _asymptotic_condition(families.get(fam.family, "impact"), m, phase, event, delta, eps, beta, kappa)
 
 
-def _asymptotic_condition(fam, m, phase, event, delta, eps, beta):
+def _asymptotic_condition(fam, m, phase, event, delta, eps, beta, kappa=None):
     mod = fam.np
     parity = "odd" if m % 2 else "even"
-    avail = dict(epsilon1=eps / delta, beta1=beta / delta, kappa1=0, m=m, delta=delta, beta=beta, epsilon=eps)
+    # PWL coefficients may take κ₁ = κδ² (eq. 28): the O(κ^(−1/2)) shift of the grazing line.
+    kappa1 = np.inf if kappa is None else kappa * delta**2
+    avail = dict(epsilon1=eps / delta, beta1=beta / delta, kappa1=kappa1, m=m, delta=delta, beta=beta, epsilon=eps)
     if event == "fold":
         if hasattr(mod, "fold_eps_coeffs"):
             return eps - _series(mod.fold_eps_coeffs(m), delta)
@@ -60,9 +96,7 @@ def _asymptotic_condition(fam, m, phase, event, delta, eps, beta):
         fn = getattr(mod, f"graze_beta_{phase}_{parity}_coeffs", None)
         if fn is None:
             raise GearRattleError(f"no asymptotic grazing line for {fam.family} ({fam.model}) yet")
-        c = _call(fn, **avail)
-        # P(m,1,0) modules emit β(δ) = Σ c_k δᵏ; P(m,1,1) modules emit β₁ = β/δ = Σ c_k δᵏ.
-        return beta - (delta * _series(c, delta) if "β₁ = β/δ" in (fn.__doc__ or "") else _series(c, delta))
+        return beta - _series(_call(fn, **avail), delta)  # every family emits β(δ) = Σ c_k(ε₁, m) δᵏ
     if event == "pd":
         if fam.family == "P10":
             raise GearRattleError("P(m,1,0) orbits have no period doubling while ε < 4πδ (eq. 77): "
@@ -74,6 +108,25 @@ def _asymptotic_condition(fam, m, phase, event, delta, eps, beta):
         roots = roots if isinstance(roots, tuple) else (roots,)
         # The product over the leading-order roots (eqs. 142-145) vanishes on each −1 line.
         return np.prod([eps / delta - r for r in roots], axis=0)
+    if event == "plus1":
+        if fam.family == "P10":
+            raise GearRattleError("for P(m,1,0) the multiplier +1 is the cyclic fold (eq. 78): use --event fold")
+        fn = getattr(mod, f"fold_eps1_{phase}_{parity}", None)
+        if fn is None:
+            raise GearRattleError(f"no asymptotic +1 line for {fam.family} ({fam.model}) yet")
+        roots = _call(fn, **avail)
+        roots = roots if isinstance(roots, tuple) else (roots,)
+        # (147)-(149) also give ε = 0 and ε = ±4πδ (the edges of the regime, where the
+        # expansions are singular) and ε < 0: only roots strictly inside 0 < ε count.
+        b1 = np.asarray(beta / delta, float)
+        roots = [np.broadcast_to(np.asarray(r, float), b1.shape) for r in roots]
+        live = [(r > 0) & (np.abs(r - 4 * math.pi) > 1e-9) for r in roots]
+        if not any(np.any(k) for k in live):
+            raise GearRattleError(
+                f"no +1 line for the {phase}-phase {fam.label(m)} orbit: (147)-(149) give only ε = 0, "
+                "ε = ±4πδ (the edges of 0 < ε < 4πδ) or ε < 0; the one relevant +1 line is (146), "
+                "in-phase with m odd")
+        return np.prod([np.where(k, eps / delta - r, 1.0) for r, k in zip(roots, live)], axis=0)
     raise GearRattleError(f"event must be one of {', '.join(EVENTS)} (got {event!r})")
 
 
@@ -107,10 +160,10 @@ def solve_free(g, lo, hi, n=200, scan=64):
         return np.where(has, 0.5 * (a + b), np.nan)
 
 
-def asymptotic_line(fam, m, phase, event, beta, deltas):
+def asymptotic_line(fam, m, phase, event, beta, deltas, kappa=None):
     """ε on the asymptotic locus for each δ (β fixed); NaN where the line leaves 0 < ε < 4πδ."""
     deltas = np.asarray(deltas, float)
-    g = lambda e: asymptotic_condition(fam, m, phase, event, deltas, e, beta)
+    g = lambda e: asymptotic_condition(fam, m, phase, event, deltas, e, beta, kappa)
     # ε = ε₁δ with ε₁ = O(1) is where the ε ~ δ expansions hold (eq. 27): search there;
     # the fold lives at ε ~ δ² (eq. 68).
     # Near ε₁ = 4π the expansions have poles (the regime ends there, eq. 23): stop short.
@@ -154,9 +207,224 @@ def _extra(fam, event, x, p_mp, m, tau=None):
     return [v, y + beta]
 
 
+# -- a-posteriori check of an exact point -------------------------------------------
+
+def _velocities(fam):
+    return [u for u in fam.unknowns if u.startswith("v")]
+
+
+def _grazing_unknowns(fam, event):
+    """Unknowns the grazing condition itself sets to zero (they are checked ≈ 0, not > 0)."""
+    if event != "graze" or fam.family != "P11":
+        return ()  # P(m,1,0) grazes at a freeplay turning point (eqs. 69-71): no unknown vanishes
+    # Impacting: v₂ = 0 (eqs. 133-136). PWL: found as the −β contact shrinking to a
+    # tangency, σ₂ → 0 with v₃, v₄ → 0 (section 7.2: same line to leading order).
+    return ("v2",) if fam.model == "impact" else ("sigma2", "v3", "v4")
+
+
+def _without_vanished_contact(fam):
+    """The PWL P(m,1,1) family seen with its −β contact leg removed.
+
+    At the graze σ₂ = 0 and v₃ = v₄ = 0: legs b and d are one freeplay trajectory that
+    touches y = −β tangentially at t = ψ. Checking that merged leg (duration m − σ₁)
+    tests what matters — no other crossing — where the zero-length contact leg itself
+    can only report rounding.
+    """
+    def legs(*args):
+        v = list(fam.np.legs(*args))
+        return tuple(v[0:4] + v[4:7] + [v[7] + v[11] + v[15]])
+    return SimpleNamespace(unknowns=fam.unknowns, param_args=fam.param_args,
+                           np=SimpleNamespace(legs=legs, LEG_REGIMES=("contact_plus", "freeplay")))
+
+
+#: Why an impact velocity must be positive (the itinerary conditions), by (family, model, unknown).
+_VELOCITY_WHY = {
+    ("P11", "impact", "v1"): "leg b reaches y = +β moving down, so it crossed +β earlier",
+    ("P11", "impact", "v2"): "leg a reaches y = −β moving up, so it crossed −β earlier — (133)-(136) fail",
+}
+_VELOCITY_WHY_ANY = "the leg reaches its boundary moving away from it, so it crossed that boundary earlier"
+
+
+def verify_point(fam, event, x: dict, m: int, p: Params) -> tuple[bool, str, str]:
+    """Check the orbit of an exact bifurcation point: (ok, reason, message).
+
+    ``reason`` is short and number-free, so that :func:`loci` can count rejections by
+    cause; ``message`` carries the numbers. Checked: every impact velocity > 0 (except the
+    one a grazing sets to zero, which must be ≈ 0), then the itinerary (orbits.py: each
+    leg in its regime, no extra boundary crossing).
+    """
+    xf = {u: float(v) for u, v in x.items()}
+    vs = _velocities(fam)
+    scale = max(abs(xf[u]) for u in vs)
+    zero = _grazing_unknowns(fam, event)
+    for u in vs:
+        if u in zero:
+            continue
+        if not xf[u] > 0:
+            return (False, f"impact velocity {u} ≤ 0",
+                    f"{u} = {xf[u]:.6g} ≤ 0: {_VELOCITY_WHY.get((fam.family, fam.model, u), _VELOCITY_WHY_ANY)}")
+    tol = 1e-10  # relative: the grazing unknowns come out at the solve's digits, ≥ 15
+    for u in zero:
+        ref = xf["sigma1"] if u.startswith("sigma") else scale
+        if not abs(xf[u]) <= tol * ref:
+            return (False, f"grazing {u} not 0", f"{u} = {xf[u]:.6g} is not 0 at the graze")
+    check_fam = _without_vanished_contact(fam) if "sigma2" in zero else fam
+    ok, msg = verify_itinerary(check_fam, xf, m, p)
+    if not ok:
+        return False, re.split(r" by | has duration", msg)[0], msg
+    if zero:
+        msg = f"grazing: {' = '.join(zero)} = 0 (|·| ≤ {tol:g} relative); " + msg
+        if "sigma2" in zero:
+            msg += "; the −β contact has shrunk to a tangency at ψ and is checked as one freeplay leg"
+    return True, "verified", msg
+
+
+# -- the +1 point of P(m,1,1): continuation in the asymmetry ψ − φ − m/2 -------------
+
+def _plus1_fold(fam, m, phase, given, free, q0, kappa, digits):
+    """Exact +1 point near the asymptotic line (146): (x, q, D) or GearRattleError.
+
+    The expansion is singular on the line (module docstring), so start on the exact
+    orbit a relative distance η = 0.2 from it, where the expansion is good, and follow
+    the orbit with D = ψ − φ − m/2 held fixed at each step (D grows geometrically, by
+    10^(1/8)), solving for the other unknowns and the free parameter q. A multiplier +1
+    is where q turns along the branch, i.e. where tr − 1 − det changes sign: the bracket
+    is narrowed by Illinois iterations in D at scan precision, then the augmented system
+    (gluing + tr − 1 − det, unknowns x and q) is polished by Newton at full precision.
+    The side where the fold is expected (ε > ε*; β < β* when β is free) is tried first.
+    """
+    n = len(fam.unknowns)
+    iphi, ipsi = fam.unknowns.index("phi"), fam.unknowns.index("psi")
+    rest = [i for i in range(n) if i != ipsi]
+    kap = [kappa] if kappa else []
+    scale = max([q0, *given.values()])  # residuals are O(δ, β, ε): tolerances relative to it
+
+    def pvec(q):
+        pv = {k: mpmath.mpf(v) for k, v in given.items()}
+        pv[free] = q
+        return [pv["delta"], pv["eps"], pv["beta"]] + [mpmath.mpf(k) for k in kap] + [m]
+
+    def orbit(w, D):
+        x = [None] * n
+        for k, i in enumerate(rest):
+            x[i] = w[k]
+        x[ipsi] = x[iphi] + mpmath.mpf(m) / 2 + D
+        return x
+
+    def on_branch(D, w0):
+        """The orbit with ψ − φ − m/2 = D: Newton on the gluing equations in (x without ψ, q)."""
+        F = lambda *w: list(fam.mp.residuals(*orbit(w, D), *pvec(w[-1])))
+
+        def J(*w):
+            jx = fam.mp.jacobian(*orbit(w, D), *pvec(w[-1]))
+            h = w[-1] * mpmath.sqrt(mpmath.eps)  # ∂/∂q by a forward difference
+            dq = [(a - b) / h for a, b in zip(F(*w[:-1], w[-1] + h), F(*w))]
+            cols = [[jx[r * n + i] + (jx[r * n + ipsi] if i == iphi else 0) for i in rest] for r in range(n)]
+            return mpmath.matrix([cols[r] + [dq[r]] for r in range(n)])
+        w = _newton(F, J, w0, mpmath.mpf(10) ** (5 - mpmath.mp.dps) * scale)
+        return w, fam.mp.fold_condition(*orbit(w, D), *pvec(w[-1]))
+
+    ivel = [k for k, i in enumerate(rest) if fam.unknowns[i].startswith("v")]
+
+    def vsign(w):
+        return tuple(w[k] > 0 for k in ivel)
+
+    expected = 1 if free == "eps" else -1
+    seen = []
+    with mpmath.workdps(25):  # the scan only needs the sign of tr − 1 − det
+        eta, ratio, d_max = mpmath.mpf("0.2"), mpmath.mpf(10) ** (mpmath.mpf(1) / 8), mpmath.mpf("0.25")
+        for side in (expected, -expected):
+            q_start = mpmath.mpf(q0) * (1 + side * eta)
+            vals = {**given, free: float(q_start)}
+            p = Params(vals["delta"], vals["eps"], vals["beta"], kappa)
+            try:
+                ex = solve_exact(fam, m, phase, p, _orbit_seed(fam, m, phase, "plus1", p), 15)
+                D = ex["psi"] - ex["phi"] - mpmath.mpf(m) / 2
+                w, fc = on_branch(D, [ex[fam.unknowns[i]] for i in rest] + [q_start])
+            except (NoOrbit, GearRattleError, ValueError, ZeroDivisionError):
+                seen.append(f"no exact orbit at {free} = {float(q_start):.4g}")
+                continue
+            D_start, least, bracket = D, abs(fc), None
+            while abs(D) < d_max:
+                try:
+                    w1, fc1 = on_branch(D * ratio, w)
+                except (ValueError, ZeroDivisionError):
+                    break
+                least = min(least, abs(fc1))
+                # tr − 1 − det has the factor 1/(v₁v₂) of the impacts' saltation (eq. 141):
+                # it also changes sign where an impact velocity does — a pole, not a +1.
+                if fc * fc1 < 0 and vsign(w) == vsign(w1):
+                    bracket = (D, D * ratio)
+                    break
+                D, w, fc = D * ratio, w1, fc1
+            if bracket is None:
+                seen.append(f"from {free} = {float(q_start):.4g}, ψ − φ − m/2 = {float(D_start):.3g} … "
+                            f"{float(D):.3g}: "
+                            f"tr − 1 − det keeps its sign (least |·| = {float(least):.3g})")
+                continue
+            warm = {"w": w}
+
+            def fold_at(Dm):
+                warm["w"], g = on_branch(Dm, warm["w"])
+                return g
+            try:
+                Df = mpmath.findroot(fold_at, bracket, solver="illinois", tol=abs(D) * mpmath.mpf(10) ** -12,
+                                     maxsteps=40, verify=False)
+                w, fcf = on_branch(Df, warm["w"])
+                if not abs(fcf) < mpmath.mpf(10) ** -8:
+                    raise ValueError(f"tr − 1 − det = {mpmath.nstr(fcf, 3)} at the end")
+            except (ValueError, ZeroDivisionError) as exc:
+                raise GearRattleError(f"the +1 condition changes sign between ψ − φ − m/2 = "
+                                      f"{float(bracket[0]):.4g} and {float(bracket[1]):.4g} but did not "
+                                      f"converge ({exc})") from None
+            z0 = orbit(w, Df) + [w[-1]]
+            break
+        else:
+            raise GearRattleError("no multiplier +1 on the exact orbits near the asymptotic +1 line: "
+                                  + "; ".join(seen))
+
+    # Polish: the fold is a regular root of (gluing, tr − 1 − det) in (x, q).
+    def G(*z):
+        return list(fam.mp.residuals(*z[:n], *pvec(z[n]))) + [fam.mp.fold_condition(*z[:n], *pvec(z[n]))]
+    try:
+        z = _newton(G, lambda *z: mpmath.jacobian(G, z), [mpmath.mpf(c) for c in z0],
+                    mpmath.mpf(10) ** (-digits) * scale)
+    except (ValueError, ZeroDivisionError) as exc:
+        raise GearRattleError(f"the exact +1 conditions did not converge from the continued orbit ({exc})") from None
+    return z[:n], z[n], z[ipsi] - z[iphi] - mpmath.mpf(m) / 2
+
+
+def _newton(F, J, x0, tol, maxsteps=30):
+    """Plain Newton, bounded: mpmath's MDNewton halves its step without limit when the
+    residual stops decreasing, which can stall a continuation for minutes."""
+    x = mpmath.matrix(list(x0))
+    for _ in range(maxsteps):
+        f = mpmath.matrix(F(*x))
+        if mpmath.norm(f, mpmath.inf) < tol:
+            return [x[i] for i in range(len(x))]
+        x = x - mpmath.lu_solve(J(*x), f)
+    f = F(*x)
+    if not max(abs(r) for r in f) < tol:
+        raise ValueError(f"Newton: residual {mpmath.nstr(max(abs(r) for r in f), 3)} after {maxsteps} steps")
+    return [x[i] for i in range(len(x))]
+
+
+# -- locate and loci ---------------------------------------------------------------
+
 def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None, beta=None, kappa=None,
-           digits: int = 30) -> dict:
-    """Solve the exact bifurcation conditions for the one of (δ, ε, β) not given."""
+           digits: int = 30, reject: bool = True) -> dict:
+    """Solve the exact bifurcation conditions for the one of (δ, ε, β) not given.
+
+    The point's orbit is checked a posteriori (:func:`verify_point`); the result carries
+    ``verified`` and ``check``. A point whose orbit fails is rejected — GearRattleError —
+    unless ``reject=False``, when it is returned with ``verified = False`` (for
+    :func:`loci`, which counts rejections by cause).
+
+    ``event = "plus1"`` (P(m,1,1) only): the multiplier +1 near the line (146); found by
+    continuation in ψ − φ − m/2 (:func:`_plus1_fold`), not from the expansion seed, and —
+    unlike the other events — also beyond ε = 4πδ, where all its verified points lie
+    (module docstring); ``in_regime`` says on which side of 4πδ the point is.
+    """
     m = whole("m", m, 1, 64)
     digits = whole("digits", digits, 15, 500)
     if phase not in ("in", "out"):
@@ -174,54 +442,84 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
     if event == "fold" and fam.family == "P10" and free == "beta":
         raise GearRattleError("β does not enter the fold of P(m,1,0) (eqs. 67-68): give --beta with "
                               "--delta or --eps and solve for the other")
+    if event == "plus1" and fam.family == "P10":
+        raise GearRattleError("for P(m,1,0) the multiplier +1 is the cyclic fold (eq. 78): use --event fold")
+    if event == "plus1" and free == "delta":
+        raise GearRattleError("δ does not enter the +1 line (146), ε = 16π²β/(m²π² − 4): give --delta with "
+                              "--beta or --eps and solve for the other")
     # Asymptotic value of the free parameter: a 1-D root of the asymptotic condition.
     def g(q):
         vals = {**given, free: q}
-        return asymptotic_condition(fam, m, phase, event, vals["delta"], vals["eps"], vals["beta"])
+        return asymptotic_condition(fam, m, phase, event, vals["delta"], vals["eps"], vals["beta"], kappa)
     if free == "eps":
         d = given["delta"]
         lo = (1e-6 if event == "fold" else 1e-3) * d  # the fold lives at ε ~ δ² (eq. 68)
-        q0 = float(solve_free(g, lo, 4 * math.pi * d * (1 - 1e-9))[()])
+        # The +1 line (146) is explicit and δ-free: search past 4πδ too (module docstring).
+        hi = 1.0 if event == "plus1" else 4 * math.pi * d * (1 - 1e-9)
+        q0 = float(solve_free(g, lo, hi)[()])
     elif free == "beta":
         q0 = float(solve_free(g, 1e-12, 1.0)[()])
     else:
         q0 = float(solve_free(g, given["eps"] / (4 * math.pi) * (1 + 1e-9), 1.0)[()])
     if not math.isfinite(q0):
+        where = "0 < ε" if event == "plus1" else "0 < ε < 4πδ"
         raise GearRattleError(f"no {event} of {fam.label(m)} {phase}-phase near these parameters "
-                              f"(the asymptotic line does not cross 0 < ε < 4πδ here)")
+                              f"(the asymptotic line does not cross {where} here)")
     vals = {**given, free: q0}
-    p0 = Params(vals["delta"], vals["eps"], vals["beta"], kappa)
-    seed = _orbit_seed(fam, m, phase, event, p0)
-    n = len(fam.unknowns)
     graze_tau = event == "graze" and not hasattr(fam.mp, "graze_condition")
+    n = len(fam.unknowns)
+    extra_out = {}
     with mpmath.workdps(digits + 10):
-        def F(*z):
-            x, q = list(z[:n]), z[n]
-            pv = {k: mpmath.mpf(v) for k, v in given.items()}
-            pv[free] = q
-            p_mp = [pv["delta"], pv["eps"], pv["beta"]] + ([mpmath.mpf(kappa)] if kappa else []) + [m]
-            res = list(fam.mp.residuals(*x, *p_mp))
-            return res + _extra(fam, event, x, p_mp, m, z[n + 1] if graze_tau else None)
-        z0 = [mpmath.mpf(seed[u]) for u in fam.unknowns] + [mpmath.mpf(q0)]
-        if graze_tau:
-            z0.append(mpmath.mpf(m) / 2)
-        try:
-            z = mpmath.findroot(F, z0, tol=mpmath.mpf(10) ** (-2 * digits), maxsteps=80)
-        except (ValueError, ZeroDivisionError) as exc:
-            raise GearRattleError(f"the exact {event} conditions did not converge from the asymptotic "
-                                  f"seed ({exc}); the point may be outside the asymptotic regime") from None
-        z = [z[i] for i in range(len(z0))]
-    x = {u: z[i] for i, u in enumerate(fam.unknowns)}
-    for u in fam.unknowns:
-        if u.startswith(("phi", "psi")) and abs(float(x[u]) - seed[u]) > 0.25:
-            raise GearRattleError(f"the exact {event} conditions converged to another solution "
-                                  f"({u} = {float(x[u]):.6g}, seed {seed[u]:.6g}); no {event} of this orbit here")
+        if event == "plus1":
+            xs, q, Df = _plus1_fold(fam, m, phase, given, free, q0, kappa, digits)
+            z = list(xs) + [q]
+            extra_out["asymmetry"] = float(Df)
+            if abs(float(q) - q0) > 0.25 * q0:
+                raise GearRattleError(f"the nearest multiplier +1 is at {free} = {float(q):.6g}, far from the "
+                                      f"asymptotic line ({q0:.6g}): no +1 point of this orbit near (146)")
+        else:
+            p0 = Params(vals["delta"], vals["eps"], vals["beta"], kappa)
+            seed = _orbit_seed(fam, m, phase, event, p0)
+
+            def F(*z):
+                x, q = list(z[:n]), z[n]
+                pv = {k: mpmath.mpf(v) for k, v in given.items()}
+                pv[free] = q
+                p_mp = [pv["delta"], pv["eps"], pv["beta"]] + ([mpmath.mpf(kappa)] if kappa else []) + [m]
+                res = list(fam.mp.residuals(*x, *p_mp))
+                return res + _extra(fam, event, x, p_mp, m, z[n + 1] if graze_tau else None)
+            z0 = [mpmath.mpf(seed[u]) for u in fam.unknowns] + [mpmath.mpf(q0)]
+            if graze_tau:
+                z0.append(mpmath.mpf(m) / 2)
+            try:
+                z = mpmath.findroot(F, z0, tol=mpmath.mpf(10) ** (-2 * digits), maxsteps=80)
+            except (ValueError, ZeroDivisionError) as exc:
+                raise GearRattleError(f"the exact {event} conditions did not converge from the asymptotic "
+                                      f"seed ({exc}); the point may be outside the asymptotic regime") from None
+            z = [z[i] for i in range(len(z0))]
+            for i, u in enumerate(fam.unknowns):
+                if u.startswith(("phi", "psi")) and abs(float(z[i]) - seed[u]) > 0.25:
+                    raise GearRattleError(f"the exact {event} conditions converged to another solution "
+                                          f"({u} = {float(z[i]):.6g}, seed {seed[u]:.6g}); no {event} of this "
+                                          "orbit here")
+        exact_text = mpmath.nstr(z[n], digits)
     if not float(z[n]) > 0:
         raise GearRattleError(f"the exact {event} conditions give {free} = {float(z[n]):.6g} ≤ 0: no {event} here")
+    orbit = {u: float(z[i]) for i, u in enumerate(fam.unknowns)}
+    solved = {**given, free: float(z[n])}
+    p = Params(solved["delta"], solved["eps"], solved["beta"], kappa)
+    ok, reason, check = verify_point(fam, event, orbit, m, p)
+    if not ok and event == "plus1" and reason.startswith("impact velocity"):
+        check += ("; on the +1 line (146) v₂₁ = 4β₁mπ²/(m²π² − 4) − mπ, negative wherever the line is "
+                  "inside 0 < ε < 4πδ: no true orbit has a +1 point there")
+    if not ok and reject:
+        raise GearRattleError(f"the exact {event} point {free} = {float(z[n]):.6g} is rejected: its "
+                              f"{fam.label(m)} {phase}-phase orbit fails the a-posteriori check: {check}")
     out = {free: float(z[n]), "asymptotic": q0, "event": event, "family": fam.family, "model": fam.model,
            "type": fam.label(m), "m": m, "phase": phase, "given": given,
-           "orbit": {u: float(z[i]) for i, u in enumerate(fam.unknowns)},
-           "digits": digits, "exact": mpmath.nstr(z[n], digits)}
+           "orbit": orbit, "digits": digits, "exact": exact_text,
+           "verified": ok, "check": check, "reason": reason,
+           "in_regime": p.eps < 4 * math.pi * p.delta, **extra_out}
     if graze_tau:
         out["orbit"]["t_hat"] = float(z[n + 1])
     if kappa:
@@ -229,9 +527,23 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
     return out
 
 
-def loci(family: str, m: int, beta: float, *, kappa=None, exact=False, deltas=None, events=EVENTS,
+def _cause(msg: str) -> str:
+    """A solver failure message without its numbers, to count failures by cause."""
+    msg = re.sub(r"\(.*\)", "", msg.split(":")[0] if msg.startswith("no multiplier") else msg)
+    # Numbers with a point or an exponent are values; small integers (leg numbers, +1) are words.
+    return re.sub(r"[-+]?\d+(\.\d*(e[-+]?\d+)?|e[-+]?\d+)", "#", msg).strip()
+
+
+def loci(family: str, m: int, beta: float, *, kappa=None, exact=False, deltas=None, events=LINE_EVENTS,
          digits: int = 20, progress=None) -> list[dict]:
-    """Every available line of ``family`` for period m at fixed β, as (ε, 4πδ − ε) points."""
+    """Every available line of ``family`` for period m at fixed β, as (ε, 4πδ − ε) points.
+
+    ``events``: which lines (default :data:`LINE_EVENTS`; the CLI asks for all of
+    :data:`EVENTS`, the +1 lines included). With ``exact``, each exact line drops the
+    points whose orbit fails the a-posteriori check and says how many and why
+    (``rejected``, ``rejected_by``), and likewise for points the solver did not find
+    (``unsolved``, ``unsolved_by``).
+    """
     m = whole("m", m, 1, 64)
     beta = positive("beta", beta)
     fam = families.get(family, "impact" if kappa is None else "pwl")
@@ -245,7 +557,7 @@ def loci(family: str, m: int, beta: float, *, kappa=None, exact=False, deltas=No
             if event == "fold" and phase == "out":
                 continue  # one fold line: both branches are born there
             try:
-                eps = asymptotic_line(fam, m, phase, event, beta, deltas)
+                eps = asymptotic_line(fam, m, phase, event, beta, deltas, kappa)
             except GearRattleError as exc:
                 out.append({"event": event, "phase": phase, "note": str(exc), "points": []})
                 continue
@@ -256,31 +568,64 @@ def loci(family: str, m: int, beta: float, *, kappa=None, exact=False, deltas=No
                 lo = deltas[max(fin[0] - 1, 0)]
                 hi = deltas[min(fin[-1] + 1, len(deltas) - 1)]
                 line_d = np.geomspace(lo, hi, 60)
-                eps = asymptotic_line(fam, m, phase, event, beta, line_d)
+                eps = asymptotic_line(fam, m, phase, event, beta, line_d, kappa)
             line = {"event": event, "phase": phase if event != "fold" else "both", "method": "asymptotic",
                     "delta": line_d.tolist(), "eps": eps.tolist(), "x": eps.tolist(),
                     "y": (4 * math.pi * line_d - eps).tolist()}
+            note = _itinerary_note(fam, m, phase, event, beta, line_d, eps)
+            if note:
+                line["note"] = note
             out.append(line)
             if exact:
-                ex = []
-                # Exact points on a subsample of where the asymptotic line exists.
-                keep = np.flatnonzero(np.isfinite(eps))
-                keep = set(keep[np.linspace(0, len(keep) - 1, min(len(keep), 24)).astype(int)].tolist()) if len(keep) else set()
-                for i, (d, e) in enumerate(zip(line_d, eps)):
-                    if i not in keep:
-                        ex.append(math.nan)
-                        continue
-                    if progress:
-                        progress(f"loci: exact {event} {phase} {i + 1}/{len(line_d)}")
-                    if not math.isfinite(e):
-                        ex.append(math.nan)
-                        continue
-                    try:
-                        r = locate(family, m, phase, event, delta=float(d), beta=beta, kappa=kappa, digits=digits)
-                        ex.append(r["eps"])
-                    except GearRattleError:
-                        ex.append(math.nan)
-                ex = np.array(ex)
-                out.append({"event": event, "phase": line["phase"], "method": "exact", "delta": line_d.tolist(),
-                            "eps": ex.tolist(), "x": ex.tolist(), "y": (4 * math.pi * line_d - ex).tolist()})
+                out.append(_exact_line(family, m, phase, event, beta, kappa, digits, line_d, eps, line["phase"],
+                                       progress))
     return out
+
+
+def _itinerary_note(fam, m, phase, event, beta, line_d, eps):
+    """Where a P(m,1,1) line runs with v₂ < 0 at leading order (eqs. 133-136), say so:
+    no true orbit has that bifurcation there (the (144) '+' and (146) lines)."""
+    if fam.family != "P11" or event in ("fold", "graze"):
+        return None  # the fold is at ε ~ δ², out of reach of the ε ~ δ expansion; on the graze v₂ = 0
+    imp = families.get("P11", "impact")
+    ok = np.isfinite(eps)
+    if not ok.any():
+        return None
+    v2 = np.array([float(imp.expansion("v2", phase, m, Params(d, e, beta))) for d, e in zip(line_d[ok], eps[ok])])
+    bad = int((v2 < 0).sum())
+    if not bad:
+        return None
+    return (f"v₂ < 0 at leading order on {bad} of {len(v2)} points (eqs. 133-136): the orbit does not exist "
+            "there, so neither does this bifurcation; its exact points are rejected")
+
+
+def _exact_line(family, m, phase, event, beta, kappa, digits, line_d, eps, label, progress):
+    """Exact points on a subsample of where the asymptotic line exists; rejected and
+    unsolved points are dropped (NaN) and counted by cause."""
+    ex, rejected, unsolved = [], {}, {}
+    keep = np.flatnonzero(np.isfinite(eps))
+    keep = set(keep[np.linspace(0, len(keep) - 1, min(len(keep), 24)).astype(int)].tolist()) if len(keep) else set()
+    for i, (d, e) in enumerate(zip(line_d, eps)):
+        if i not in keep or not math.isfinite(e):
+            ex.append(math.nan)
+            continue
+        if progress:
+            progress(f"loci: exact {event} {phase} {i + 1}/{len(line_d)}")
+        try:
+            r = locate(family, m, phase, event, delta=float(d), beta=beta, kappa=kappa, digits=digits, reject=False)
+        except GearRattleError as exc:
+            key = _cause(str(exc))
+            unsolved[key] = unsolved.get(key, 0) + 1
+            ex.append(math.nan)
+            continue
+        if not r["verified"]:
+            rejected[r["reason"]] = rejected.get(r["reason"], 0) + 1
+            ex.append(math.nan)
+            continue
+        ex.append(r["eps"])
+    ex = np.array(ex)
+    return {"event": event, "phase": label, "method": "exact", "delta": line_d.tolist(),
+            "eps": ex.tolist(), "x": ex.tolist(), "y": (4 * math.pi * line_d - ex).tolist(),
+            "tried": len(keep), "verified": int(np.isfinite(ex).sum()),
+            "rejected": sum(rejected.values()), "rejected_by": rejected,
+            "unsolved": sum(unsolved.values()), "unsolved_by": unsolved}
