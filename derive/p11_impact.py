@@ -404,6 +404,19 @@ def build() -> Build:
     return b
 
 
+def _meets_region(root: sp.Expr, v21: sp.Expr, parity: str) -> bool:
+    """Does the line ε₁ = root(β₁, m) pass where the orbit exists (v₂₁ > 0) and 0 < ε₁ < 4π?"""
+    f = sp.lambdify([beta1, m], [root, v21.subs(eps1, root)], "mpmath")
+    ms = (1, 3, 5) if parity == "odd" else (2, 4, 6)
+    for mv in ms:
+        for k in range(61):
+            b = sp.Float(10) ** (sp.Rational(k, 12) - 2)
+            e, v = f(b, mv)
+            if 0 < e < 4 * sp.pi.evalf() and v > 0:
+                return True
+    return False
+
+
 def _scaled_back(c: sp.Expr, k: int) -> sp.Expr:
     return (c * delta**k).subs({eps1: eps / delta, beta1: beta / delta})
 
@@ -480,24 +493,24 @@ def errata(ex, Mono, lines, graze, e2):
             srt = lambda L: sorted(L, key=lambda e: float(sp.N(e.subs(pt))))
             note = "leading order: tr A₃ = T₀(ε₁, β₁) + O(δ), det → 1; every root for ε₁ listed"
             verdict = None
-            # Which roots meet the existence region v₂ > 0? v₂₁/ε₁ on a root, if constant
-            # and negative, means the line lies where (133)-(136) fail: no such orbit.
+            # Which roots meet the region of interest, v₂ > 0 (133)-(136) and 0 < ε < 4πδ?
+            # Sampled at leading order over β₁ ∈ [10⁻², 10³] and three m of the parity.
             v21 = ex[key]["v2"][1]
-            outside = []
-            for r in lines[key][kind]:
-                q = sp.simplify(v21.subs(eps1, r) / r) if r != 0 else None
-                if q is not None and q.free_symbols <= {m} and all(q.subs(m, k) < 0 for k in range(1, 9)):
-                    outside.append(r)
+            outside = [r for r in lines[key][kind] if r != 0 and not _meets_region(r, v21, key[1])]
             if outside:
-                note += ("; outside the existence region (v₂₁ = c·ε₁ with c = "
-                         + ", ".join(sp.sstr(sp.simplify(v21.subs(eps1, r) / r)) for r in outside)
-                         + " < 0 on the root(s) " + ", ".join(sp.sstr(r) for r in outside)
-                         + "): a positive ε there has v₂ < 0")
-                if kind == "pd" and key == ("out", "odd"):
-                    verdict = "agrees; remark wrong: the '+' root is not in the region of interest"
+                note += ("; outside the region of interest: on the root(s) " + ", ".join(sp.sstr(r) for r in outside)
+                         + " no sampled (β₁, m) has both 0 < ε₁ < 4π and v₂₁ > 0 (v₂₁ = "
+                         + ", ".join(sp.sstr(sp.factor(v21.subs(eps1, r))) for r in outside) + " there)")
+                verdict = {("pd", "out", "odd"): "agrees; remark wrong: the '+' root is not in the region of interest",
+                           ("pd", "in", "odd"): "agrees; not remarked: the '+' root is never in the region of "
+                                                "interest (the '−' root is the period doubling of Fig. 13)",
+                           ("pd", "out", "even"): "agrees; not remarked: neither root is in the region of interest",
+                           ("fold", "in", "odd"): "not remarked: where 0 < ε < 4πδ the line has v₂ < 0 (v₂₁ = 0 "
+                                                  "exactly at ε₁ = 4π), so no orbit has this +1 multiplier there",
+                           }.get((kind, *key))
             shown = pr
             if len(pr) != len(der):
-                verdict = "incomplete: the trivial root ε = 0 is not printed"
+                verdict = "; ".join(["incomplete: the trivial root ε = 0 is not printed"] + ([verdict] if verdict else []))
                 pr = [sp.Integer(0)] + list(pr)  # compared with it added
             rows.append(compare(f"{eqs} {_PHASE[key[0]]}, m {key[1]}", sp.Matrix(srt(pr)), sp.Matrix(srt(der)), pt,
                                 verdict=verdict, note=note))

@@ -151,3 +151,23 @@ def test_cli_plus1():
     assert len(r.stderr.strip().splitlines()) == 1 and "rejected" in r.stderr
     r = run("locate", "--help")
     assert "plus1" in r.stdout and "verified" in r.stdout
+
+
+@pytest.mark.parametrize("family", ["P10", "P11"])
+def test_even_m_grazing_lines_are_drawn(family):
+    """Even m: the grazing lines (71), (134), (136) are δ ≈ 4β/(πm²) for every ε, so they
+    are sampled in ε; their exact points (δ solved at each ε) lie on them."""
+    from gearrattle.loci import loci
+
+    beta = 6e-4
+    lines = loci(family, 2, beta, exact=True, events=("graze",))
+    for phase in ("in", "out"):
+        asym = next(ln for ln in lines if ln["phase"] == phase and ln["method"] == "asymptotic")
+        ex = next(ln for ln in lines if ln["phase"] == phase and ln["method"] == "exact")
+        assert asym.get("parametrised_by") == "eps"
+        assert ex["verified"] >= 20 and ex["rejected"] == 0, ex
+        d_line = 4 * beta / (math.pi * 4)  # leading order, m = 2
+        for da, de, e in zip(asym["delta"], ex["delta"], ex["eps"]):
+            if math.isfinite(de) and e < 2e-4:  # ε₁ = O(1): where the expansion holds
+                assert abs(de - da) < 1e-3 * da, (e, de, da)
+                assert abs(de - d_line) < 0.05 * d_line

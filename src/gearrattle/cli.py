@@ -166,7 +166,7 @@ def cmd_loci(a):
         if not ln.get("points", True) and "note" in ln:
             print(f"{ln['event']:6s} {ln['phase']:5s}: {ln['note']}")
             continue
-        pts = [(d, e) for d, e in zip(ln["delta"], ln["eps"]) if math.isfinite(e)]
+        pts = [(d, e) for d, e in zip(ln["delta"], ln["eps"]) if math.isfinite(e) and math.isfinite(d)]
         if not pts:
             print(f"{ln['event']:6s} {ln['phase']:5s} {ln['method']:10s}: no points in 0 < ε < 4πδ")
         else:

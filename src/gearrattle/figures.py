@@ -42,9 +42,16 @@ def _plot_loci(data, title, path, beta=FIG17["beta"]):
             color, name = STYLE[ln["event"]]
             if ln["method"] == "exact":
                 ax.plot(x[ok], y[ok], "o", ms=3, color=color, mfc="none")
-            else:
-                ax.plot(x[ok], y[ok], ls[j % 4], color=color, lw=1.2,
+                continue
+            # Where the orbit itself does not exist (v₂ < 0, eqs. 133-136) its bifurcation
+            # line means nothing: draw that part faint, so the eye follows the real ones.
+            real = np.array(ln.get("orbit_exists", [True] * len(x)), bool) & ok
+            if real.any():
+                ax.plot(np.where(real, x, np.nan), y, ls[j % 4], color=color, lw=1.2,
                         label=f"{name} m={m} ({ln['phase']})")
+            if (ok & ~real).any():
+                ax.plot(np.where(ok & ~real, x, np.nan), y, ":", color=color, lw=0.6, alpha=0.35,
+                        label=f"{name} m={m} ({ln['phase']}), no orbit (v₂ < 0)")
     ax.set_xlabel("ε")
     ax.set_ylabel("4πδ − ε")
     # The lines of period m meet at (0, 16β/m²) (section 7.1.3): frame the smallest m's.

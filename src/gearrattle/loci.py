@@ -563,6 +563,11 @@ def loci(family: str, m: int, beta: float, *, kappa=None, exact=False, deltas=No
                 continue
             line_d = deltas
             fin = np.flatnonzero(np.isfinite(eps))
+            if not len(fin) and event == "graze":
+                # Even m: the grazing lines (71), (134), (136) are δ = 4β/(πm²) + …, the same
+                # for every ε — no ε solves them at a given δ. Parametrise by ε instead.
+                out += _graze_by_eps(fam, family, m, phase, beta, kappa, exact, digits, progress)
+                continue
             if len(fin) and len(fin) < 40:
                 # Grazing lines live in a narrow band of δ: resample it.
                 lo = deltas[max(fin[0] - 1, 0)]
@@ -572,9 +577,10 @@ def loci(family: str, m: int, beta: float, *, kappa=None, exact=False, deltas=No
             line = {"event": event, "phase": phase if event != "fold" else "both", "method": "asymptotic",
                     "delta": line_d.tolist(), "eps": eps.tolist(), "x": eps.tolist(),
                     "y": (4 * math.pi * line_d - eps).tolist()}
-            note = _itinerary_note(fam, m, phase, event, beta, line_d, eps)
+            note, exists = _itinerary_note(fam, m, phase, event, beta, line_d, eps)
             if note:
                 line["note"] = note
+                line["orbit_exists"] = exists
             out.append(line)
             if exact:
                 out.append(_exact_line(family, m, phase, event, beta, kappa, digits, line_d, eps, line["phase"],
@@ -582,28 +588,51 @@ def loci(family: str, m: int, beta: float, *, kappa=None, exact=False, deltas=No
     return out
 
 
+def asymptotic_line_by_eps(fam, m, phase, event, beta, epss, kappa=None):
+    """δ on the asymptotic locus for each ε (β fixed); NaN where there is none with ε < 4πδ."""
+    epss = np.asarray(epss, float)
+    g = lambda d: asymptotic_condition(fam, m, phase, event, d, epss, beta, kappa)
+    return solve_free(g, epss / (4 * math.pi) * (1 + 1e-9), np.full_like(epss, 1.0))
+
+
+def _graze_by_eps(fam, family, m, phase, beta, kappa, exact, digits, progress):
+    """A grazing line sampled in ε (for lines of nearly constant δ), asymptotic and exact."""
+    # The lines of period m end on x + y = 4πδ = 16β/m² (section 7.1.3): sample ε below that.
+    epss = np.geomspace(16 * beta / m**2 * 1e-3, 16 * beta / m**2 * 0.999, 60)
+    d = asymptotic_line_by_eps(fam, m, phase, "graze", beta, epss, kappa)
+    line = {"event": "graze", "phase": phase, "method": "asymptotic", "delta": d.tolist(), "eps": epss.tolist(),
+            "x": epss.tolist(), "y": (4 * math.pi * d - epss).tolist(), "parametrised_by": "eps"}
+    out = [line]
+    if exact:
+        ex = _exact_line(family, m, phase, "graze", beta, kappa, digits, d, epss, phase, progress, free="delta")
+        out.append(ex)
+    return out
+
+
 def _itinerary_note(fam, m, phase, event, beta, line_d, eps):
     """Where a P(m,1,1) line runs with v₂ < 0 at leading order (eqs. 133-136), say so:
     no true orbit has that bifurcation there (the (144) '+' and (146) lines)."""
     if fam.family != "P11" or event in ("fold", "graze"):
-        return None  # the fold is at ε ~ δ², out of reach of the ε ~ δ expansion; on the graze v₂ = 0
+        return None, None  # the fold is at ε ~ δ², out of reach of the ε ~ δ expansion; on the graze v₂ = 0
     imp = families.get("P11", "impact")
     ok = np.isfinite(eps)
     if not ok.any():
-        return None
-    v2 = np.array([float(imp.expansion("v2", phase, m, Params(d, e, beta))) for d, e in zip(line_d[ok], eps[ok])])
-    bad = int((v2 < 0).sum())
+        return None, None
+    v2 = np.full(len(eps), np.nan)
+    v2[ok] = [float(imp.expansion("v2", phase, m, Params(d, e, beta))) for d, e in zip(line_d[ok], eps[ok])]
+    bad = int((v2[ok] < 0).sum())
     if not bad:
-        return None
-    return (f"v₂ < 0 at leading order on {bad} of {len(v2)} points (eqs. 133-136): the orbit does not exist "
-            "there, so neither does this bifurcation; its exact points are rejected")
+        return None, None
+    return (f"v₂ < 0 at leading order on {bad} of {int(ok.sum())} points (eqs. 133-136): the orbit does not exist "
+            "there, so neither does this bifurcation; its exact points are rejected"), (v2 > 0).tolist()
 
 
-def _exact_line(family, m, phase, event, beta, kappa, digits, line_d, eps, label, progress):
+def _exact_line(family, m, phase, event, beta, kappa, digits, line_d, eps, label, progress, free="eps"):
     """Exact points on a subsample of where the asymptotic line exists; rejected and
-    unsolved points are dropped (NaN) and counted by cause."""
+    unsolved points are dropped (NaN) and counted by cause. ``free``: the parameter
+    solved for at each point ("eps" at the line's δ, or "delta" at its ε)."""
     ex, rejected, unsolved = [], {}, {}
-    keep = np.flatnonzero(np.isfinite(eps))
+    keep = np.flatnonzero(np.isfinite(eps) & np.isfinite(line_d))
     keep = set(keep[np.linspace(0, len(keep) - 1, min(len(keep), 24)).astype(int)].tolist()) if len(keep) else set()
     for i, (d, e) in enumerate(zip(line_d, eps)):
         if i not in keep or not math.isfinite(e):
@@ -611,8 +640,9 @@ def _exact_line(family, m, phase, event, beta, kappa, digits, line_d, eps, label
             continue
         if progress:
             progress(f"loci: exact {event} {phase} {i + 1}/{len(line_d)}")
+        at = dict(delta=float(d)) if free == "eps" else dict(eps=float(e))
         try:
-            r = locate(family, m, phase, event, delta=float(d), beta=beta, kappa=kappa, digits=digits, reject=False)
+            r = locate(family, m, phase, event, **at, beta=beta, kappa=kappa, digits=digits, reject=False)
         except GearRattleError as exc:
             key = _cause(str(exc))
             unsolved[key] = unsolved.get(key, 0) + 1
@@ -622,10 +652,14 @@ def _exact_line(family, m, phase, event, beta, kappa, digits, line_d, eps, label
             rejected[r["reason"]] = rejected.get(r["reason"], 0) + 1
             ex.append(math.nan)
             continue
-        ex.append(r["eps"])
+        ex.append(r[free])
     ex = np.array(ex)
-    return {"event": event, "phase": label, "method": "exact", "delta": line_d.tolist(),
-            "eps": ex.tolist(), "x": ex.tolist(), "y": (4 * math.pi * line_d - ex).tolist(),
+    if free == "delta":
+        dd, ee = ex, np.asarray(eps, float)
+    else:
+        dd, ee = np.asarray(line_d, float), ex
+    return {"event": event, "phase": label, "method": "exact", "delta": dd.tolist(),
+            "eps": ee.tolist(), "x": ee.tolist(), "y": (4 * math.pi * dd - ee).tolist(),
             "tried": len(keep), "verified": int(np.isfinite(ex).sum()),
             "rejected": sum(rejected.values()), "rejected_by": rejected,
             "unsolved": sum(unsolved.values()), "unsolved_by": unsolved}
