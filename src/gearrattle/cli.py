@@ -175,7 +175,8 @@ def cmd_loci(a):
         if ln["method"] == "exact":
             print(f"{'':24s}{ln['tried']} tried: {ln['verified']} verified, {ln['rejected']} rejected"
                   + (f" ({_counts(ln['rejected_by'])})" if ln["rejected"] else "")
-                  + f", {ln['unsolved']} unsolved" + (f" ({_counts(ln['unsolved_by'])})" if ln["unsolved"] else ""))
+                  + f", {ln['unsolved']} unsolved" + (f" ({_counts(ln['unsolved_by'])})" if ln["unsolved"] else "")
+                  + (f"; {ln['continued']} solved by continuing from the previous point" if ln.get("continued") else ""))
         elif "note" in ln:
             print(f"{'':24s}note: {ln['note']}")
     return 0

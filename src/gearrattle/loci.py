@@ -412,7 +412,7 @@ def _newton(F, J, x0, tol, maxsteps=30):
 # -- locate and loci ---------------------------------------------------------------
 
 def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None, beta=None, kappa=None,
-           digits: int = 30, reject: bool = True) -> dict:
+           digits: int = 30, reject: bool = True, seed: dict | None = None) -> dict:
     """Solve the exact bifurcation conditions for the one of (δ, ε, β) not given.
 
     The point's orbit is checked a posteriori (:func:`verify_point`); the result carries
@@ -424,6 +424,9 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
     continuation in ψ − φ − m/2 (:func:`_plus1_fold`), not from the expansion seed, and —
     unlike the other events — also beyond ε = 4πδ, where all its verified points lie
     (module docstring); ``in_regime`` says on which side of 4πδ the point is.
+
+    ``seed``: unknowns to start from instead of the asymptotic orbit (a neighbouring
+    exact point, when :func:`loci` continues along a line).
     """
     m = whole("m", m, 1, 64)
     digits = whole("digits", digits, 15, 500)
@@ -479,7 +482,10 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
                                       f"asymptotic line ({q0:.6g}): no +1 point of this orbit near (146)")
         else:
             p0 = Params(vals["delta"], vals["eps"], vals["beta"], kappa)
+            start = seed
             seed = _orbit_seed(fam, m, phase, event, p0)
+            if start is not None:
+                seed = {**seed, **{u: float(v) for u, v in start.items()}}
 
             def F(*z):
                 x, q = list(z[:n]), z[n]
@@ -490,7 +496,7 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
                 return res + _extra(fam, event, x, p_mp, m, z[n + 1] if graze_tau else None)
             z0 = [mpmath.mpf(seed[u]) for u in fam.unknowns] + [mpmath.mpf(q0)]
             if graze_tau:
-                z0.append(mpmath.mpf(m) / 2)
+                z0.append(mpmath.mpf(seed.get("t_hat", m / 2)))
             try:
                 z = mpmath.findroot(F, z0, tol=mpmath.mpf(10) ** (-2 * digits), maxsteps=80)
             except (ValueError, ZeroDivisionError) as exc:
@@ -529,7 +535,8 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
 
 def _cause(msg: str) -> str:
     """A solver failure message without its numbers, to count failures by cause."""
-    msg = re.sub(r"\(.*\)", "", msg.split(":")[0] if msg.startswith("no multiplier") else msg)
+    # Drop parenthesised details, but not orbit labels such as P(1,1,0).
+    msg = re.sub(r"\((?!\d+,\d+,\d+\))[^()]*\)", "", msg.split(":")[0] if msg.startswith("no multiplier") else msg)
     # Numbers with a point or an exponent are values; small integers (leg numbers, +1) are words.
     return re.sub(r"[-+]?\d+(\.\d*(e[-+]?\d+)?|e[-+]?\d+)", "#", msg).strip()
 
@@ -632,6 +639,7 @@ def _exact_line(family, m, phase, event, beta, kappa, digits, line_d, eps, label
     unsolved points are dropped (NaN) and counted by cause. ``free``: the parameter
     solved for at each point ("eps" at the line's δ, or "delta" at its ε)."""
     ex, rejected, unsolved = [], {}, {}
+    last, continued = None, 0  # the previous verified exact orbit, and how often it seeded a point
     keep = np.flatnonzero(np.isfinite(eps) & np.isfinite(line_d))
     keep = set(keep[np.linspace(0, len(keep) - 1, min(len(keep), 24)).astype(int)].tolist()) if len(keep) else set()
     for i, (d, e) in enumerate(zip(line_d, eps)):
@@ -642,12 +650,22 @@ def _exact_line(family, m, phase, event, beta, kappa, digits, line_d, eps, label
             progress(f"loci: exact {event} {phase} {i + 1}/{len(line_d)}")
         at = dict(delta=float(d)) if free == "eps" else dict(eps=float(e))
         try:
-            r = locate(family, m, phase, event, **at, beta=beta, kappa=kappa, digits=digits, reject=False)
+            try:
+                r = locate(family, m, phase, event, **at, beta=beta, kappa=kappa, digits=digits, reject=False)
+            except GearRattleError:
+                if last is None:
+                    raise
+                # Continue along the line: start from the neighbouring exact orbit.
+                r = locate(family, m, phase, event, **at, beta=beta, kappa=kappa, digits=digits, reject=False,
+                           seed=last)
+                continued += 1
         except GearRattleError as exc:
             key = _cause(str(exc))
             unsolved[key] = unsolved.get(key, 0) + 1
             ex.append(math.nan)
             continue
+        if r["verified"]:
+            last = r["orbit"]
         if not r["verified"]:
             rejected[r["reason"]] = rejected.get(r["reason"], 0) + 1
             ex.append(math.nan)
@@ -662,4 +680,4 @@ def _exact_line(family, m, phase, event, beta, kappa, digits, line_d, eps, label
             "eps": ee.tolist(), "x": ee.tolist(), "y": (4 * math.pi * dd - ee).tolist(),
             "tried": len(keep), "verified": int(np.isfinite(ex).sum()),
             "rejected": sum(rejected.values()), "rejected_by": rejected,
-            "unsolved": sum(unsolved.values()), "unsolved_by": unsolved}
+            "unsolved": sum(unsolved.values()), "unsolved_by": unsolved, "continued": continued}
