@@ -1,4 +1,4 @@
-"""Impacting P(m,1,1) orbits, section 7.1, measured against exact 40-digit roots.
+"""Impacting P(m,1,1) orbits, section 7.1, measured against exact 50-digit roots.
 
 Only the generated modules and mpmath are used (the runtime integrates the family
 later). Key verified results (ε = ε₁δ, β = β₁δ, δ = 10⁻³ … 1.25·10⁻⁴):
@@ -15,7 +15,7 @@ import pytest
 from gearrattle.generated import model_mpmath as flow
 from gearrattle.generated import p11_impact_mpmath as P
 
-DPS = 40
+DPS = 50  # issue 4: fitted orders against 50-digit roots
 DELTAS = ["1e-3", "5e-4", "2.5e-4", "1.25e-4"]
 UNK = P.UNKNOWNS
 

@@ -1,4 +1,4 @@
-"""PWL P(m,1,1) orbits, section 7.2, measured against exact 40-digit roots of (151).
+"""PWL P(m,1,1) orbits, section 7.2, measured against exact 50-digit roots of (151).
 
 The paper omits the δ-expansion of (151); derive/p11_pwl.py derives it to the order the
 paper prints for the impacting model (v to δ¹, φ, ψ to δ¹) and shows symbolically that
@@ -32,7 +32,7 @@ DELTAS = (2.5e-4, 1.25e-4, 6.25e-5, 3.125e-5)
 def test_leading_order_expansion_errs_at_second_order(m, phase):
     # β₁ large enough that every case is inside its existence region (133)-(136).
     deltas = [d / m**2 for d in (2e-4, 1e-4, 5e-5, 2.5e-5)]
-    r = check("P11", m, phase, eps1=3.0, beta1=1.5 * m * m, kappa1=10.0, deltas=deltas)
+    r = check("P11", m, phase, eps1=3.0, beta1=1.5 * m * m, kappa1=10.0, deltas=deltas, digits=50)
     fits = {(row["unknown"], row["truncation"]): row["fitted_order"] for row in r["rows"]}
     names = families.get("P11", "pwl").unknowns
     for u in names:
@@ -42,7 +42,7 @@ def test_leading_order_expansion_errs_at_second_order(m, phase):
 
 def test_expansion_holds_for_stiff_contact():
     """κ₁ = 1000: the coefficients carry κ₁^(−1/2) terms (the contact time); still O(δ²)."""
-    r = check("P11", 1, "in", eps1=3.0, beta1=2.0, kappa1=1000.0, deltas=DELTAS)
+    r = check("P11", 1, "in", eps1=3.0, beta1=2.0, kappa1=1000.0, deltas=DELTAS, digits=50)
     for row in r["rows"]:
         if row["truncation"] == 1:
             assert row["fitted_order"] == pytest.approx(2.0, abs=0.1), row
@@ -51,7 +51,7 @@ def test_expansion_holds_for_stiff_contact():
 @pytest.mark.parametrize("kappa1", [None, 10.0])
 def test_fold_scaling_leading_order(kappa1):
     """ε = ε₂δ², β = β₁δ (eq. 137): φ₀ from the consistency condition (138)."""
-    r = check("P11", 1, "in", eps2=2000.0, beta1=2.0, kappa1=kappa1, deltas=DELTAS)
+    r = check("P11", 1, "in", eps2=2000.0, beta1=2.0, kappa1=kappa1, deltas=DELTAS, digits=50)
     fits = {(row["unknown"], row["truncation"]): row["fitted_order"] for row in r["rows"]}
     assert fits[("phi", 0)] == pytest.approx(1.0, abs=0.1), fits
     assert fits[("v1", 1)] == pytest.approx(2.0, abs=0.1), fits
