@@ -27,7 +27,7 @@ from . import emit
 FAMILIES = ("model", "p10_impact", "p10_pwl", "p11_impact", "p11_pwl")
 #: Measured seconds per family (build + rendering) on the 2-core machine: only the
 #: scheduling order uses them, longest first, so that the workers finish together.
-COST = {"model": 25, "p10_impact": 45, "p10_pwl": 50, "p11_impact": 80, "p11_pwl": 95}
+COST = {"model": 15, "p10_impact": 29, "p10_pwl": 67, "p11_impact": 61, "p11_pwl": 40}
 
 
 def _build(name: str):

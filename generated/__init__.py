@@ -2,5 +2,5 @@
 """Numeric code emitted by derive/ from eq. (14) of the paper."""
 
 SYMPY_VERSION = '1.14.0'
-SOURCE_HASH = 'ad4781af70f07326'
+SOURCE_HASH = '760d007f989856dd'
 MODULES = ('model', 'p10_impact', 'p10_pwl', 'p11_impact', 'p11_pwl')
