@@ -43,7 +43,10 @@ class Orbit:
         out = {"type": self.type, "m": self.m, "phase": self.phase, "model": self.model}
         out.update({k: float(v) for k, v in self.values.items()})
         out["multipliers"] = [[float(z.real), float(z.imag)] for z in self.multipliers]
-        out.update(stable=self.stable, method=self.method, verified=self.verified, check=self.check)
+        # ``method`` says where the printed unknowns come from; the multipliers always come
+        # from the verified exact root (see one_orbit).
+        out.update(stable=self.stable, method=self.method, multipliers_from="exact root",
+                   verified=self.verified, check=self.check)
         return out
 
 
