@@ -2,7 +2,10 @@
 
 Targets: ≥ 300× faster than scipy ``solve_ivp`` (DOP853, terminal events, restart in
 each regime) on the Fig. 17 run of 200 periods from y = 0, y' = 2πδ, at ≤ 1e-12 error
-against the 30-digit reference; batch ≥ 1e6 boundary events/s over 10⁴ trajectories.
+against the 30-digit reference; batch ≥ 1e6 boundary events/s over 10⁴ trajectories
+(also shown against the scalar engine on the same starts, measured in the same run);
+and the time to settle the Fig. 17 start on its attractor, against one plain run of
+the same length.
 scipy is used here only, as the baseline — never from src/.
 
     .venv/bin/python -c "from bench.bench_simulate import run; import json; print(json.dumps(run(), indent=1))"
@@ -103,13 +106,35 @@ def run() -> list[dict]:
     v0 = rng.uniform(-1e-3, 1e-3, N)
     workers = min(2, os.cpu_count() or 1)
     for label, kappa in (("pwl", K), ("impacting", None)):
+        # Same-run baseline: the scalar engine on the first 200 of the same starts.
+        def scalar_subset():
+            return sum(sum(1 for e in simulate(D, E, B, kappa, y0=y0[i], v0=v0[i], periods=50).events
+                           if e[1] in ("impact", "contact_entry", "contact_exit"))
+                       for i in range(200))
+        t_s, n_s = _best(scalar_subset, repeat=3)
+        evs_scalar = n_s / t_s
         for w in sorted({1, workers}):
             t_b, br = _best(lambda: simulate_batch(D, E, B, kappa, y0=y0, v0=v0, periods=50,
-                                                   workers=w), repeat=2)
+                                                   workers=w), repeat=3)
             evs = br.n_events.sum() / t_b
             rows.append(dict(name=f"batch_{label}_1e4_traj_events_per_s_workers{w}", value=evs,
                              unit="events/s", baseline=1e6, ratio=evs / 1e6,
                              target=">= 1e6 events/s on 2 cores"))
+            if w == 1:
+                rows.append(dict(name=f"batch_{label}_1e4_traj_vs_scalar_engine", value=evs,
+                                 unit="events/s", baseline=evs_scalar, ratio=evs / evs_scalar,
+                                 target="batch per-event speed-up over simulate() (same run)"))
+    # Classifying the Fig. 17 start (task: honest verdicts): settle, i.e. integrate until
+    # the strobe repeats to 1e-7; the baseline is the same number of periods in one run.
+    from gearrattle.simulation import simulate_long
+
+    for label, kappa in (("pwl", K), ("impacting", None)):
+        t_l, res = _best(lambda: simulate_long(D, E, B, kappa, y0=0.0, v0=V0, settle=True), repeat=1)
+        t_1, _ = _best(lambda: simulate(D, E, B, kappa, y0=0.0, v0=V0, periods=res.periods), repeat=1)
+        rows.append(dict(name=f"settle_{label}_fig17_start_{res.attractor}_time", value=t_l,
+                         unit="s", baseline=t_1, ratio=t_1 / t_l,
+                         target=f"settles in {res.periods:.3g} periods; chunking + verdicts "
+                                "cost little over one plain run"))
     return rows
 
 

@@ -156,9 +156,10 @@ def test_bad_inputs_raise(kw):
 
 
 def test_batch_agrees_with_scalar():
+    # 80 starts: all but the last ~12 stay in the vectorised rounds to the end.
     rng = np.random.default_rng(7)
-    y0 = rng.uniform(-B, B, 24)
-    v0 = rng.uniform(-1e-3, 1e-3, 24)
+    y0 = rng.uniform(-B, B, 80)
+    v0 = rng.uniform(-1e-3, 1e-3, 80)
     for kappa in (K, None):
         br = simulate_batch(D, E, B, kappa, y0=y0, v0=v0, periods=20)
         for i in range(y0.size):
@@ -173,6 +174,20 @@ def test_batch_agrees_with_scalar():
             assert abs(br.v[i] - tr.final[2]) <= 1e-9 * abs(tr.final[2])
 
 
+def test_batch_long_run_stays_vectorised_and_exact():
+    """One trajectory over 1000 periods in the batch engine (never handed to the scalar
+    engine) matches simulate(): the freeplay window keeps the convex certificate valid
+    however long the run, and the time base keeps the forcing phase exact."""
+    for kappa in (K, None):
+        br = simulate_batch(D, E, B, kappa, y0=[0.0], v0=[V0], periods=1000)
+        tr = simulate(D, E, B, kappa, y0=0.0, v0=V0, periods=1000)
+        assert not br.fallback[0]
+        bound = [e for e in tr.events if e[1] in ("impact", "contact_entry", "contact_exit")]
+        assert br.n_events[0] == len(bound) and br.t[0] == 1000.0
+        assert abs(br.y[0] - tr.final[1]) <= 1e-10 * B
+        assert abs(br.v[0] - tr.final[2]) <= 1e-10 * abs(tr.final[2])
+
+
 def test_classifier_on_a_periodic_record():
     """P(m,n+,n-) from repeating strobe samples and event counts (Sec. 5.1)."""
     legs = [(0.0, FREEPLAY, 0.0, 0.0, 0, 0.0)]
@@ -185,10 +200,69 @@ def test_classifier_on_a_periodic_record():
                     events=events, legs=legs, status="ok", permanent_contact=False)
     tr._strobe = strobe
     assert classify(tr) == "P(2,1,1)"
+    # Drifting and only 40 periods long (10⁻³ damping times): too short to decide.
     tr2 = Trajectory(params=tr.params, final=tr.final, events=events, legs=legs, status="ok",
                      permanent_contact=False)
     tr2._strobe = strobe + np.c_[np.zeros(41), np.linspace(0, 1e-5, 41), np.zeros(41)]
-    assert classify(tr2) == "other"
+    assert classify(tr2) == "transient"
+    assert "damping times" in tr2.classification.reason
+    assert tr2.classification.m == 2  # the closest candidate is still named
+
+
+def test_classifier_other_needs_a_long_run_that_has_stopped_converging():
+    """A quasi-periodic strobe (irrational rotation) over 3.5 damping times is "other";
+    the same tail over a short run is "transient"; a stopped run is "undecided"."""
+    T = 2 / D
+    n = int(3.5 * T)
+    k = np.arange(n + 1, dtype=float)
+    ph = 2 * np.pi * (np.sqrt(2) - 1) * k
+    strobe = np.c_[k, 0.5 * B * np.cos(ph), 1e-4 * np.sin(ph)]
+    legs = [(0.0, FREEPLAY, 0.0, 0.0, 0, 0.0)]
+    params = dict(delta=D, eps=E, beta=B, kappa=K, r=1.0)
+    tr = Trajectory(params=params, final=(float(n), strobe[-1, 1], strobe[-1, 2]), events=[],
+                    legs=legs, status="ok", permanent_contact=False)
+    tr._strobe = strobe
+    c = tr.classification
+    assert c.label == "other", c.reason
+    assert c.rate is not None and abs(c.rate) * T < 0.5  # measured, and not shrinking
+    short = Trajectory(params=params, final=(float(n), strobe[-1, 1], strobe[-1, 2]), events=[],
+                       legs=[(n - 500.0, FREEPLAY, 0.0, 0.0, 0, 0.0)], status="ok",
+                       permanent_contact=False)
+    short._strobe = strobe[-501:]
+    assert short.attractor == "transient"
+    stalled = Trajectory(params=params, final=tr.final, events=[], legs=legs,
+                         status="stalled: test", permanent_contact=False)
+    assert stalled.attractor == "undecided" and "stalled" in stalled.classification.reason
+
+
+def test_fig17_start_is_a_long_transient():
+    """4500 periods (0.11 damping times) from the Fig. 17 start: not settled, and said so,
+    with the candidate it is approaching."""
+    tr = simulate(D, E, B, K, y0=0.0, v0=V0, periods=4500)
+    c = tr.classification
+    assert c.label == "transient", c.reason
+    assert (c.m, c.n_plus, c.n_minus) == (20, 7, 0)
+    assert "damping times" in c.reason and c.damping_time == pytest.approx(4e4)
+    assert 1e-3 < c.residual < 1 and 2e5 < c.needed < 2e6
+
+
+@pytest.mark.parametrize("kappa", [None, K], ids=["impacting", "pwl"])
+def test_fig17_start_settles_on_P20_7_0(kappa):
+    """The Fig. 17 start y = 0, y' = 2πδ settles on a P(20,7,0) orbit: seven impacts
+    (contacts) at +β per 20 periods. The strobe residual decays at the damping rate δ/2
+    and reaches 1e-7 after ~5.2e5 periods (~3 s impacting, ~6 s PWL)."""
+    from gearrattle.simulation import simulate_long
+
+    lines = []
+    res = simulate_long(D, E, B, kappa, y0=0.0, v0=V0, settle=True, progress=lines.append)
+    c = res.classification
+    assert res.settled and c.label == "P(20,7,0)", c.reason
+    assert 4e5 < res.periods < 7e5
+    assert c.residual <= 1e-7
+    # Totals cover the whole run: 7 contacts (PWL: entries and exits) per 20 periods.
+    kind = "impact+" if kappa is None else "contact_entry+"
+    assert res.event_counts[kind] == pytest.approx(0.35 * res.periods, abs=2)
+    assert lines and lines[-1].endswith("P(20,7,0)")
 
 
 def test_dense_output_and_strobe():
@@ -210,3 +284,34 @@ def test_precision_is_local_to_the_run(fig17_impact):
     y, v = ref.at(ref.final[0])
     assert abs(y - ref.final[1]) < mpmath.mpf(10) ** -25 * B
     assert mpmath.mp.dps == 15
+
+
+def test_cli_simulate_json_shape_and_progress_on_stderr():
+    """`gearrattle simulate --json`: the earlier fields unchanged in shape, new ones added;
+    progress of a long run goes to stderr only; --help explains the verdicts."""
+    import json
+    import subprocess
+    import sys
+
+    def cli(*args):
+        return subprocess.run([sys.executable, "-m", "gearrattle.cli", "simulate", *args],
+                              capture_output=True, text=True)
+
+    r = cli("--periods", "4500", "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    old = {"model": str, "params": dict, "attractor": str, "status": str, "final": list,
+           "events": int, "event_counts": dict}
+    for key, typ in old.items():
+        assert isinstance(d[key], typ), key
+    assert d["attractor"] == "transient" and d["events"] == 3150
+    assert {"attractor_reason", "classification", "periods"} <= set(d)
+    assert d["classification"]["m"] == 20 and d["periods"] == 4500
+    assert "simulate: 4500/4500 periods" in r.stderr
+    r = cli("--periods", "50", "--json")  # short: no progress
+    assert r.returncode == 0 and r.stderr == "" and json.loads(r.stdout)["periods"] == 50
+    h = cli("--help").stdout
+    for word in ("transient", "damping time", "--settle", "stderr", "P(20,7,0)"):
+        assert word in h, word
+    r = cli("--rtol", "-1")
+    assert r.returncode == 2 and "--rtol" in r.stderr

@@ -6,21 +6,45 @@ import argparse
 import json
 import math
 import sys
-import time
 
 from .errors import GearRattleError
 from .params import FIG17
 
-# Runs longer than this print a progress line to stderr (chunks of the run).
+# Runs longer than this report progress to stderr (about once a second).
 _PROGRESS_PERIODS = 2000
+
+_DESCRIPTION = """\
+Event-driven integration of eq. (14) with closed-form segment flows, then a verdict on
+what the run settles on. Defaults: the Fig. 17 parameters and start y=0, y'=2*pi*delta.
+
+The verdict ("attractor") is one of:
+  silent       permanent contact at +beta (Sec. 3), or stuck on +beta (impacting);
+  P(m,n+,n-)   the strobe (y, y') at integer t repeats with period m <= --m-max to
+               --rtol, with n+ / n- contacts (PWL) or impacts at +beta / -beta per m
+               periods (Sec. 5.1);
+  transient    not settled yet: the run is too short to decide;
+  other        not silent nor periodic, although the run is long enough;
+  undecided    the run stopped early (see "status").
+Transients die out like exp(-delta*t/2), i.e. over the damping time 2/delta periods
+(4e4 at Fig. 17), and shrinking to --rtol can take ~16 damping times. A run shorter
+than 3 damping times, or whose residual is still shrinking, is therefore called
+"transient", with the closest candidate orbit, its residual and an estimate of the
+periods still needed, rather than "other". --settle integrates until the verdict is
+no longer "transient" (the simulator does ~1e5 periods/s; the Fig. 17 start settles
+on P(20,7,0) after about 5.2e5 periods, in the PWL and the impacting model).
+
+Long runs go in chunks, each restarted from the previous chunk's exact final state;
+they report progress to stderr about once a second (never on stdout, so --json output
+stays clean). --json has the fields of earlier versions plus attractor_reason,
+classification (period, counts, residual, decay rate, periods still needed), periods
+and, with --settle, settled."""
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "simulate",
         help="integrate eq. (14) exactly, leg by leg, and classify the attractor",
-        description="Event-driven integration of eq. (14) with closed-form segment flows. "
-                    "Defaults: the Fig. 17 parameters and start y=0, y'=2*pi*delta.")
+        description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--delta", type=float, default=FIG17["delta"], help="damping δ (eq. 13)")
     p.add_argument("--eps", type=float, default=FIG17["eps"], help="forcing amplitude ε")
     p.add_argument("--beta", type=float, default=FIG17["beta"], help="half backlash β")
@@ -29,39 +53,26 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--y0", type=float, default=0.0, help="initial y")
     p.add_argument("--v0", type=float, default=None, help="initial y' (default 2πδ)")
     p.add_argument("--t0", type=float, default=0.0, help="initial time")
-    p.add_argument("--periods", type=float, default=200, help="forcing periods to integrate")
+    p.add_argument("--periods", type=float, default=None,
+                   help="forcing periods to integrate (default 200); with --settle the most "
+                        "to integrate (default 20 damping times, 40/δ, at most 5e6)")
+    p.add_argument("--settle", action="store_true",
+                   help="integrate in chunks until the verdict is no longer 'transient' "
+                        "(or --periods is used up)")
+    p.add_argument("--rtol", type=float, default=1e-7,
+                   help="strobe repeat tolerance for P(m,n+,n-), relative to β and max|y'| "
+                        "(default 1e-7)")
+    p.add_argument("--m-max", type=int, default=60, help="largest period m tried (default 60)")
     p.add_argument("--r", type=float, default=1.0, help="restitution (impacting model), (0, 1]")
     p.add_argument("--seed-orbit", metavar="ORBIT", default=None,
                    help="start on an analytic orbit instead of --y0/--v0: 'P(2,1,0) out', 'P(1,1,1) in' "
                         "(exact solution of its gluing equations) or 'silent' (the permanent-contact sinusoid)")
-    p.add_argument("--plot", metavar="FILE", default=None, help="write a PNG of y(t)")
+    p.add_argument("--plot", metavar="FILE", default=None,
+                   help="write a PNG of y(t) (with --settle: of the last chunk only)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=run)
     return p
-
-
-def _run_chunked(kw, periods, progress):
-    from .simulation import simulate
-
-    """Long runs in chunks so that progress can be reported; each chunk restarts from the
-    previous chunk's exact final state (an exact leg split: no accuracy lost beyond ulp)."""
-    dense = kw.pop("dense", False)
-    if periods <= _PROGRESS_PERIODS:
-        return simulate(**kw, periods=periods, dense=dense), []
-    t0, y0, v0 = kw.pop("t0"), kw.pop("y0"), kw.pop("v0")
-    done, start, pieces = 0.0, time.perf_counter(), []
-    while done < periods:
-        step = min(_PROGRESS_PERIODS, periods - done)
-        tr = simulate(**kw, t0=t0 + done, y0=y0, v0=v0, periods=step, dense=dense)
-        pieces.append(tr)
-        done += step
-        _, y0, v0 = tr.final
-        n_ev = sum(len(p.events) for p in pieces)
-        print(f"simulate: {done:g}/{periods:g} periods, {n_ev} events, "
-              f"{time.perf_counter() - start:.1f} s", file=progress, flush=True)
-        if tr.status != "ok":
-            break
-    return pieces[-1], pieces[:-1]
 
 
 def seed_state(text, delta, eps, beta, kappa):
@@ -90,46 +101,63 @@ def seed_state(text, delta, eps, beta, kappa):
 
 
 def run(args) -> int:
+    from .simulation import simulate_long
+
     kappa = args.kappa
     if kappa is not None and math.isinf(kappa):
         kappa = None
     kw = dict(delta=args.delta, eps=args.eps, beta=args.beta, kappa=kappa, y0=args.y0,
-              v0=args.v0, t0=args.t0, r=args.r, dense=bool(args.plot))
+              v0=args.v0, t0=args.t0, r=args.r)
     seeded = None
     try:
+        if not (args.rtol > 0 and math.isfinite(args.rtol)):
+            raise GearRattleError(f"--rtol must be a positive number, got {args.rtol!r}")
+        if args.m_max < 1:
+            raise GearRattleError(f"--m-max must be a whole number >= 1, got {args.m_max!r}")
         if args.seed_orbit:
             kw["t0"], kw["y0"], kw["v0"], seeded = seed_state(args.seed_orbit, args.delta, args.eps,
                                                                args.beta, kappa)
-        tr, earlier = _run_chunked(kw, args.periods, sys.stderr)
+        periods = args.periods
+        long_run = args.settle or (periods is not None and periods > _PROGRESS_PERIODS)
+        progress = None
+        if long_run and not args.quiet:
+            progress = lambda line: print(line, file=sys.stderr, flush=True)  # noqa: E731
+        res = simulate_long(**kw, periods=periods, settle=args.settle, dense=bool(args.plot),
+                            keep=bool(args.plot) and not args.settle, progress=progress,
+                            m_max=args.m_max, rtol=args.rtol)
     except GearRattleError as exc:
         print(f"gearrattle simulate: {exc}", file=sys.stderr)
         return 2
-    events = [e for p in earlier for e in p.events] + list(tr.events)
-    counts: dict = {}
-    for _, kind, side, _ in events:
-        key = f"{kind}{'+' if side > 0 else '-'}"
-        counts[key] = counts.get(key, 0) + 1
+    tr = res.traj
+    cl = tr.classification
     out = {
         "model": "impacting" if kappa is None else "pwl",
         "params": tr.params,
-        "attractor": tr.attractor,
+        "attractor": cl.label,
         "status": tr.status,
         "final": [float(x) for x in tr.final],
-        "events": len(events),
-        "event_counts": counts,
+        "events": res.events,
+        "event_counts": res.event_counts,
+        # Added fields: why the verdict is what it is, and how long the run was.
+        "attractor_reason": cl.reason,
+        "classification": cl.as_dict(),
+        "periods": res.periods,
     }
+    if args.settle:
+        out["settled"] = res.settled
     if seeded:
         out["seed_orbit"] = seeded
         out["matches_seed"] = out["attractor"] == seeded
     if args.plot:
-        _plot(args.plot, earlier + [tr], out)
+        _plot(args.plot, res.pieces + [tr], out)
         out["plot"] = args.plot
     if args.json:
         print(json.dumps(out, indent=1))
     else:
         t, y, v = out["final"]
-        print(f"attractor: {out['attractor']}  ({out['model']}, {out['events']} events, "
-              f"status {out['status']})")
+        print(f"attractor: {out['attractor']}  ({out['model']}, {out['periods']:.6g} periods, "
+              f"{out['events']} events, status {out['status']})")
+        print(f"  {cl.reason}")
         print(f"final: t = {t:.12g}  y = {y:.17g}  y' = {v:.17g}")
     return 0
 

@@ -36,12 +36,20 @@ No crossing is stepped over. Every leg is covered by one of these certificates:
 
 Bounds G_n ≥ |g⁽ⁿ⁾| on a window come from the regime ODE g'' = ±F − δg' − 2κg and
 the energy E = g'² + 2κg², for which dE/ds = 2g'(±F − δg') gives √E(s) ≤ √E(0) + F₀s.
+
+What a run settles on is judged by :func:`diagnose` (:func:`classify` gives its label)
+on the stroboscopic samples of the tail, against the damping time 2/δ over which
+transients die out: "silent", "P(m,n+,n-)" (Sec. 5.1), "transient" (too short to
+decide, with the closest candidate and the periods still needed), "other" or
+"undecided". :func:`simulate_long` runs many periods in chunks and, with
+``settle=True``, until the verdict is no longer "transient".
 """
 
 from __future__ import annotations
 
 import contextlib
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
@@ -55,9 +63,13 @@ from .generated import model_numpy as _gn
 __all__ = [
     "simulate",
     "simulate_batch",
+    "simulate_long",
     "Trajectory",
     "BatchResult",
+    "LongRun",
+    "Classification",
     "classify",
+    "diagnose",
     "EVENT_KINDS",
 ]
 
@@ -107,6 +119,12 @@ _FLOAT = _Backend("float")
 
 
 # --------------------------------------------------------------------------- helpers
+#: Freeplay envelopes are formed over a window of _WINDOW + 4|y'|/F_min periods (just
+#: _WINDOW when F_min ≤ 0): a few periods plus twice the time a convex leg (eq. 37)
+#: needs to turn round, so that its turning point and next crossing normally lie inside.
+_WINDOW = 4.0
+
+
 def _first_pos_root(c, b, h):
     """Smallest σ > 0 with c + bσ + hσ² = 0 (∞ if none); c == 0 excludes σ = 0."""
     if h == 0:
@@ -268,7 +286,8 @@ class _Engine:
         At a trial point the flow gives g and g'; the regime ODE gives every higher
         derivative exactly, g⁽ⁿ⁾ = ±F⁽ⁿ⁻²⁾ − δg⁽ⁿ⁻¹⁾ − 2κg⁽ⁿ⁻²⁾ (κ = 0 in freeplay), so the
         local degree-5 Taylor polynomial is solved for the step. Accepted when the
-        truncation estimate |g⁽⁶⁾|Δ⁶/720 moves the zero by less than ~ulp(t);
+        truncation estimate |g⁽⁶⁾|Δ⁶/720 moves the zero by less than ~ulp(t), and
+        |g⁽⁶⁾||Δ|⁵/120 moves g' by less than ~ulp(g');
         otherwise the flow is evaluated at the new point (bisection if it leaves
         the bracket). Returns (s, v) or None.
         """
@@ -316,11 +335,16 @@ class _Engine:
                     if abs(dx) <= eps_t * abs(x):
                         break
             new = s + x
-            if lo < new < hi:
-                x2 = x * x
-                x6 = x2 * x2 * x2
-                trunc = (abs(g6) + tp4 * ae) * x6 / 720
-                if trunc <= eps_t * abs(g1) * (abs(t0) + abs(new) + abs(x)) * 0.25:
+            # Inclusive: a converged step can round onto the bracket end that the last
+            # evaluation just set (new == s); an exclusive test would bisect forever.
+            if lo <= new <= hi:
+                ax = abs(x)
+                x4 = ax * ax * ax * ax
+                c6 = abs(g6) + tp4 * ae
+                ag1 = abs(g1)
+                # ... and g' (the velocity handed on) by at most c6|x|⁵/120 ≤ ~ulp(g').
+                if (c6 * x4 * ax * ax / 720 <= eps_t * ag1 * (abs(t0) + abs(new) + ax) * 0.25
+                        and c6 * x4 * ax / 120 <= eps_t * ag1):
                     vv = g1 + x * (g2 + x * (g3 / 2 + x * (g4 / 6 + x * g5 / 24)))
                     # g' = ±v: undo the side sign
                     return new, (vv if (g1 > 0) == (v > 0) or v == 0 else -vv)
@@ -342,12 +366,20 @@ class _Engine:
         """First boundary crossing of the freeplay leg (t0, y0, v0), eq. (16).
 
         Returns (s, side, v) with s ≤ s_end, or None when the leg outlasts s_end.
+
+        The envelopes are taken over a window [s_k, s_k + W] with W capped at
+        _WINDOW + 4|y'_k|/F_min periods: the bound |y'| ≤ |y'_k| + F₀W grows with W, and over a
+        whole long run (10⁴-10⁵ periods) it would make a_min < 0, i.e. lose the convex
+        certificate of eq. (37) and fall back to small safe steps. A leg that outlasts
+        its window is continued from the window's end (still evaluated from the leg's
+        entry, so nothing accumulates).
         """
         fp, d, e, b = self.fp, self.d, self.e, self.b
         F0, Fmin = self.F0, self.Fmin
         sk, yk, vk = 0 * s_end, y0, v0
         twopi, fourpid, cos = self.twopi, self.fourpid, self.bk.cos
         INF = _INF
+        win_k = 4 / Fmin if Fmin > 0 else 0 * Fmin
         guard = 0
         while True:
             guard += 1
@@ -358,12 +390,21 @@ class _Engine:
             if W <= 0:
                 return None
             avk = vk if vk >= 0 else -vk
+            Wc = _WINDOW + win_k * avk
+            capped = W > Wc
+            if capped:
+                W = Wc
+            w_end = sk + W  # the envelopes below hold on [sk, w_end]
             vmax = avk + F0 * W  # |y'| can grow at most F₀ per unit time
             amax = F0 + d * vmax
             amin = Fmin - d * vmax
             tUp = _first_pos_root(yk - b, vk, amax / 2)  # earliest +β
             tDn = _first_pos_root(yk + b, vk, amin / 2)  # earliest −β
             if tUp > W and tDn > W:
+                if capped:  # no crossing in this window: continue from its end
+                    sk = w_end
+                    yk, vk = fp(t0, sk, y0, v0, d, e)
+                    continue
                 return None
             if amin > 0:
                 # Convex leg: y'' > 0 throughout (eq. 37 with damping bounded).
@@ -387,15 +428,23 @@ class _Engine:
                             return v, a, j, y, v
                         lo = sk + (-vk) / amax
                         hi = sk + (-vk) / amin
-                        res = self._root(evv, lo, hi, (lo + hi) / 2, 1, -1)
-                        if res is None:
-                            self.stalled = "turning point not found"
-                            return None
-                        sm = res[0]
-                        if sm >= s_end:
-                            # Turning point after the end: y decreasing on the window.
-                            ye, ve = fp(t0, s_end, y0, v0, d, e)
+                        if hi > w_end and fp(t0, w_end, y0, v0, d, e)[1] < 0:
+                            sm = INF  # y' < 0 on the whole window: turns after it
+                        else:
+                            if hi > w_end:
+                                hi = w_end
+                            res = self._root(evv, lo, hi, (lo + hi) / 2, 1, -1)
+                            if res is None:
+                                self.stalled = "turning point not found"
+                                return None
+                            sm = res[0]
+                        if sm >= w_end:
+                            # Turning point after the window: y decreasing on it.
+                            ye, ve = fp(t0, w_end, y0, v0, d, e)
                             if ye > -b:
+                                if capped:
+                                    sk, yk, vk = w_end, ye, ve
+                                    continue
                                 return None
                             side = -1
                         else:
@@ -418,13 +467,20 @@ class _Engine:
                         hi = hi_cap
                     level = -b
                     lo_sign = 1
-                if lo > s_end:
+                if lo > w_end:
+                    if capped:
+                        sk = w_end
+                        yk, vk = fp(t0, sk, y0, v0, d, e)
+                        continue
                     return None
-                if hi > s_end:
-                    ye, ve = fp(t0, s_end, y0, v0, d, e)
+                if hi > w_end:
+                    ye, ve = fp(t0, w_end, y0, v0, d, e)
                     if (ye - level > 0) == (lo_sign > 0) and ye != level:
+                        if capped:
+                            sk, yk, vk = w_end, ye, ve
+                            continue
                         return None
-                    hi = s_end
+                    hi = w_end
                 guess = self._freeplay_guess(t0, sk, yk, vk, level, lo, hi)
                 return self._freeplay_root(t0, y0, v0, level, side, lo, hi, guess, lo_sign)
             # General case: conservative advancement with a monotone-bracket test.
@@ -443,7 +499,9 @@ class _Engine:
             if safe < tiny:
                 safe = tiny  # a touch at rounding level: a graze, not a crossing
             if safe > W:
-                return None
+                if not capped:
+                    return None
+                safe = W
             sk = sk + safe
             yk, vk = fp(t0, sk, y0, v0, d, e)
             if yk >= b or yk <= -b:
@@ -843,8 +901,13 @@ class Trajectory:
     velocity) with kind in {"impact", "contact_entry", "contact_exit"} (plus "stick"
     and "release" for the sticking phase of the impacting model); ``strobe`` —
     Poincaré samples (t, y, y') at integer t (computed on first access from the stored
-    legs, each by the closed-form flow from the leg's entry); ``attractor`` — see
-    :func:`classify`.
+    legs, each by the closed-form flow from the leg's entry); ``attractor`` and
+    ``classification`` — see :func:`classify`.
+
+    ``prior_periods`` / ``prior_residuals``: when this trajectory is the last chunk of
+    a longer run (:func:`simulate_long`), the periods simulated before it and the
+    strobe residuals measured at the end of earlier chunks, so that the classifier
+    judges the whole run and its trend, not just this chunk.
     """
 
     params: dict
@@ -860,6 +923,9 @@ class Trajectory:
     #: decimal digits of an mpmath run: every later evaluation works at them too,
     #: without touching the caller's global mpmath.mp.dps.
     precision: int | None = None
+    prior_periods: float = 0.0
+    prior_residuals: list = field(default_factory=list, repr=False)
+    _starts: Any = field(default=None, repr=False)
 
     def _digits(self):
         if self.precision is None:
@@ -880,6 +946,27 @@ class Trajectory:
         _, reg, y, v, base, tau = legs[i]
         with self._digits():
             return self._engine._state(reg, tau, (t - base) - tau, y, v)
+
+    def strobe_at(self, ks):
+        """Poincaré samples (k, y, y') at the given integer times k of the run.
+
+        Same values as :attr:`strobe`, for only the samples asked for (why: the
+        classifier needs a few hundred of them from runs of 10⁵-10⁶ periods).
+        """
+        if self._starts is None:
+            self._starts = np.array([float(lg[0]) for lg in self.legs])
+        legs, t_final = self.legs, float(self.final[0])
+        out = []
+        js = np.searchsorted(self._starts, np.asarray(ks, dtype=float), side="right") - 1
+        with self._digits():
+            for k, j in zip(ks, js):
+                if k == t_final:
+                    out.append((float(k), float(self.final[1]), float(self.final[2])))
+                    continue
+                _, reg, y, v, base, tau = legs[max(int(j), 0)]
+                yy, vv = self._engine._state(reg, tau, (k - base) - tau, y, v)
+                out.append((float(k), float(yy), float(vv)))
+        return np.array(out, dtype=float).reshape(-1, 3)
 
     @property
     def strobe(self):
@@ -905,10 +992,15 @@ class Trajectory:
         return self._strobe
 
     @property
-    def attractor(self) -> str:
+    def classification(self) -> "Classification":
+        """What the run settles on, with the reason (see :func:`classify`)."""
         if self._attractor is None:
-            self._attractor = classify(self)
+            self._attractor = diagnose(self)
         return self._attractor
+
+    @property
+    def attractor(self) -> str:
+        return self.classification.label
 
     def event_array(self):
         """Events as a numpy structured array (time, kind, side, velocity)."""
@@ -916,57 +1008,229 @@ class Trajectory:
         return np.array([(float(a), k, s, float(v)) for a, k, s, v in self.events], dtype=dt)
 
 
-def classify(traj: Trajectory, tail: int | None = None, m_max: int = 12, rtol: float = 1e-7) -> str:
-    """Name what ``traj`` settles on: "silent", "P(m,n+,n-)" (Sec. 5.1) or "other".
+# --------------------------------------------------------------------------- classifier
+#: Damping times 2/δ a run must span before a non-periodic tail may be called "other":
+#: transients decay like e^{−δt/2} (the Floquet multipliers of the rattling orbits have
+#: modulus e^{−δm/2} per m periods, eqs. 73-75), so a shorter run cannot tell a slowly
+#: converging transient from an attractor that is not periodic.
+SETTLE_DAMPING_TIMES = 3.0
+#: A residual that shrinks by at least this factor between two measurements one
+#: damping time or more apart is a transient still converging.
+_SHRINK = 2.0
+#: Best residuals at least this large name no candidate orbit (a transient far off).
+_VAGUE = 0.1
+CLASS_LABELS = ("silent", "P(m,n+,n-)", "transient", "other", "undecided")
+
+
+@dataclass
+class Classification:
+    """Verdict of :func:`diagnose`; ``str()`` is the label.
+
+    label — "silent", "P(m,n+,n-)", "transient" (not settled yet: the run is too short
+    to decide), "other" (long enough, and not silent nor periodic with m ≤ m_max) or
+    "undecided" (the run stopped early). reason — one sentence for people. m, n_plus,
+    n_minus — the period and contacts (PWL: entries) or impacts per period of the
+    orbit found, or of the closest candidate for a transient. residual — the largest
+    |X_k − X_{k−m}| over the tail (y in units of β, y' in units of max |y'|); rate —
+    its measured decay per period (None when not measurable); needed — estimated
+    further periods for the residual to reach rtol.
+    """
+
+    label: str
+    reason: str
+    periods: float = 0.0
+    damping_time: float = math.inf
+    m: int | None = None
+    n_plus: int | None = None
+    n_minus: int | None = None
+    residual: float | None = None
+    rtol: float | None = None
+    rate: float | None = None
+    needed: float | None = None
+    residuals: Any = field(default=None, repr=False)  # per m = 1..m_max, at t_end
+
+    def __str__(self):
+        return self.label
+
+    def as_dict(self):
+        out = {k: getattr(self, k) for k in ("label", "reason", "periods", "damping_time", "m",
+                                             "n_plus", "n_minus", "residual", "rtol", "rate",
+                                             "needed")}
+        out["damping_time"] = None if not math.isfinite(self.damping_time) else self.damping_time
+        return out
+
+
+def classify(traj: Trajectory, tail: int | None = None, m_max: int = 60, rtol: float = 1e-7) -> str:
+    """Name what ``traj`` settles on: "silent", "P(m,n+,n-)" (Sec. 5.1), "transient",
+    "other" or "undecided" — the label of :func:`diagnose` (which also gives the reason)."""
+    return diagnose(traj, tail=tail, m_max=m_max, rtol=rtol).label
+
+
+def _residuals(st, k, m_max, scale_v, beta):
+    """r_m = max over the last k samples of max(|Δy|/β, |Δy'|/scale_v), Δ = X_j − X_{j−m}."""
+    n = len(st)
+    out = np.full(m_max, np.inf)
+    for m in range(1, m_max + 1):
+        kk = min(max(k, 2 * m), n - m)
+        if kk < max(2, m):
+            break
+        a, b = st[n - kk:], st[n - kk - m:n - m]
+        out[m - 1] = max(np.max(np.abs(a[:, 1] - b[:, 1])) / beta,
+                         np.max(np.abs(a[:, 2] - b[:, 2])) / scale_v)
+    return out
+
+
+def diagnose(traj: Trajectory, tail: int | None = None, m_max: int = 60,
+             rtol: float = 1e-7) -> Classification:
+    """Classify the tail of a run and say why (Sec. 5.1 names, plus honest verdicts).
 
     "silent": permanent contact at +β (Sec. 3) over the final part of the run (PWL:
-    no event in the last periods and y > β; impacting: stuck on +β).
-    "P(m,n+,n-)": the stroboscopic samples repeat with period m (smallest m ≤ m_max)
-    over the final part, and n± are the contacts (PWL: entries) or impacts at ±β per
-    m forcing periods, counted over that part.
+    proved by the energy bound, or no event in the last periods and y > β; impacting:
+    stuck on +β).
+    "P(m,n+,n-)": the stroboscopic samples X_k = (y, y')(k) repeat with period m
+    (smallest m ≤ m_max) to ``rtol`` over the last ``tail`` samples, and n± are the
+    contacts (PWL: entries) or impacts at ±β per m forcing periods, counted there.
+    Otherwise the run has not settled to either, and the verdict depends on how long
+    it is against the damping time T = 2/δ (transients decay like e^{−t/T}):
+    "transient" when the run (with its earlier chunks) spans fewer than
+    ``SETTLE_DAMPING_TIMES`` T, or its best residual is still shrinking between
+    measurements ≥ T apart — the reason names the closest candidate P(m,n+,n-) and
+    estimates the periods still needed; "other" when neither holds (quasi-periodic,
+    chaotic, or periodic with m > m_max); "undecided" when the run stopped early.
     """
+    delta, beta = traj.params["delta"], traj.params["beta"]
+    T = 2 / delta
     tf = float(traj.final[0])
-    if traj.status != "ok":
-        return "other"
-    beta = traj.params["beta"]
-    t_start = float(traj.legs[0][0])
+    t_start = float(traj.legs[0][0]) if traj.legs else tf
     span = tf - t_start
+    total = span + traj.prior_periods
+    base = dict(periods=total, damping_time=T, rtol=rtol)
+    if traj.status != "ok":
+        return Classification("undecided", f"the run stopped early ({traj.status})", **base)
     if tail is None:
         tail = max(4, min(int(span // 3), 60))
     last_ev = float(traj.events[-1][0]) if traj.events else t_start
-    if traj.permanent_contact or (
-        traj.params["kappa"] is not None and traj.legs[-1][1] == CONTACT_PLUS
-        and tf - last_ev >= min(tail, span / 2) and float(traj.final[1]) > beta):
-        return "silent"
-    if traj.legs[-1][1] == STUCK_PLUS:
-        return "silent"
-    st = traj.strobe
+    if traj.legs and traj.legs[-1][1] == STUCK_PLUS:
+        return Classification("silent", "stuck on +β after chattering (restitution r < 1, "
+                              "Sec. 4.1): the drive holds it there", **base)
+    if traj.permanent_contact:
+        return Classification("silent", "permanent contact at +β, proved by the energy bound "
+                              "on the homogeneous part (Sec. 3)", **base)
+    if (traj.params["kappa"] is not None and traj.legs and traj.legs[-1][1] == CONTACT_PLUS
+            and tf - last_ev >= min(tail, span / 2) and float(traj.final[1]) > beta):
+        return Classification("silent", f"in contact at +β without events for the last "
+                              f"{tf - last_ev:.4g} periods (Sec. 3)", **base)
+    # Strobe samples: the last tail + 2·m_max, plus a window one damping time back (or
+    # mid-run) for the trend; only these are evaluated unless the strobe is at hand.
+    k_hi = math.floor(tf + 1e-9)
+    k_lo = math.ceil(t_start - 1e-9)
+    need = tail + 2 * m_max + 1
+    if traj._strobe is not None:
+        st_all = traj._strobe
+        st = st_all[-need:]
+    else:
+        st_all = None
+        st = traj.strobe_at(list(range(max(k_lo, k_hi - need + 1), k_hi + 1)))
     if len(st) < 3:
-        return "other"
-    n = len(st)
-    scale_y = beta
-    scale_v = max(np.max(np.abs(st[:, 2])), 1e-300)
-    for m in range(1, m_max + 1):
-        k = min(tail, n - 1 - m)
-        if k < max(2, m):
-            break
-        a = st[n - k:]
-        bb = st[n - k - m:n - m]
-        if np.all(np.abs(a[:, 1] - bb[:, 1]) <= rtol * scale_y) and np.all(
-                np.abs(a[:, 2] - bb[:, 2]) <= rtol * scale_v):
-            # Count boundary events over a whole number of m-periods in the tail.
-            cycles = max(1, k // m)
-            t_hi = a[-1, 0]
-            t_lo = t_hi - cycles * m
-            kinds = ("impact",) if traj.params["kappa"] is None else ("contact_entry",)
-            npl = sum(1 for (te, kd, sd, _) in traj.events
-                      if kd in kinds and sd > 0 and t_lo <= float(te) < t_hi)
-            nmi = sum(1 for (te, kd, sd, _) in traj.events
-                      if kd in kinds and sd < 0 and t_lo <= float(te) < t_hi)
-            if npl % cycles or nmi % cycles:
-                return "other"
-            return f"P({m},{npl // cycles},{nmi // cycles})"
-    return "other"
+        return Classification("transient", f"the run of {total:.4g} periods is too short to "
+                              "sample the strobe", **base)
+    scale_v = max(float(np.max(np.abs(st[:, 2]))), 1e-300)
+    res = _residuals(st, tail, m_max, scale_v, beta)
+    kinds = ("impact",) if traj.params["kappa"] is None else ("contact_entry",)
+
+    def counts(m):
+        """(n+, n-) per m periods over whole m-cycles of the tail, or None if not whole."""
+        k = min(max(tail, 2 * m), len(st) - m)
+        cycles = max(1, k // m)
+        t_hi = st[-1, 0]
+        t_lo = t_hi - cycles * m
+        npl = sum(1 for (te, kd, sd, _) in traj.events
+                  if kd in kinds and sd > 0 and t_lo <= float(te) < t_hi)
+        nmi = sum(1 for (te, kd, sd, _) in traj.events
+                  if kd in kinds and sd < 0 and t_lo <= float(te) < t_hi)
+        if npl % cycles or nmi % cycles:
+            return None
+        return npl // cycles, nmi // cycles
+
+    ok = np.nonzero(res <= rtol)[0]
+    if ok.size:
+        m = int(ok[0]) + 1
+        c = counts(m)
+        if c is None:
+            return Classification("other", f"the strobe repeats with period {m}, but the "
+                                  "boundary events per period do not", m=m,
+                                  residual=float(res[m - 1]), residuals=res, **base)
+        return Classification(f"P({m},{c[0]},{c[1]})",
+                              f"the strobe repeats with period {m} to {res[m - 1]:.1e} "
+                              f"(rtol {rtol:g}) over the last {min(max(tail, 2 * m), len(st) - m)}"
+                              " periods", m=m, n_plus=c[0], n_minus=c[1],
+                              residual=float(res[m - 1]), residuals=res, **base)
+    # Not settled: the closest candidate (the smallest m within 1.5× of the best; its
+    # multiples have larger residuals).
+    finite = np.isfinite(res)
+    if not finite.any():
+        return Classification("transient", f"the run of {total:.4g} periods is too short to "
+                              "compare strobe samples", **base)
+    best = float(np.min(res[finite]))
+    m = int(np.nonzero(res <= 1.5 * best)[0][0]) + 1
+    r_now = float(res[m - 1])
+    c = counts(m)
+    cand = f"P({m},{c[0]},{c[1]})" if c else f"period {m}"
+    # A residual of order 1 names nothing: the strobe is not near any period yet.
+    vague = r_now >= _VAGUE
+    # Trend: the same residual one damping time earlier, from an earlier chunk of the
+    # run or from this one.
+    rate = None
+    earlier = [(t, r) for (t, r) in traj.prior_residuals
+               if tf - t >= T and r is not None and len(r) >= m and np.isfinite(r[m - 1])]
+    if earlier:
+        t_e, r_e = earlier[-1]
+        r_e = float(r_e[m - 1])
+    else:
+        back = min(T, span / 2)
+        t_e = k_hi - math.floor(back)
+        if back >= 2 * m and t_e - need >= k_lo:
+            if st_all is not None:
+                j = int(np.searchsorted(st_all[:, 0], t_e, side="right"))
+                st_e = st_all[max(0, j - need):j]
+            else:
+                st_e = traj.strobe_at(list(range(t_e - need + 1, t_e + 1)))
+            r_e = float(_residuals(st_e, tail, m, scale_v, beta)[m - 1])
+        else:
+            r_e = None
+    if r_e is not None and np.isfinite(r_e) and r_e > 0 and r_now > 0 and tf - t_e > 0:
+        rate = math.log(r_e / r_now) / (tf - t_e)
+    shrinking = rate is not None and rate * max(tf - t_e, 0) >= math.log(_SHRINK)
+    # A trend counts only over at least a damping time, or when it is already clear
+    # (why: over less, a residual that decays like e^{−t/T} has not moved measurably).
+    long_enough = rate is not None and tf - t_e >= T
+    if not (shrinking or long_enough):
+        rate = None
+    if shrinking:
+        needed = math.log(r_now / rtol) / rate
+    else:
+        needed = math.log(r_now / rtol) * T  # at the generic rate 1/T
+    fields = dict(m=None if vague else m, n_plus=c[0] if c and not vague else None,
+                  n_minus=c[1] if c and not vague else None, residual=r_now, rate=rate,
+                  needed=needed, residuals=res, **base)
+    near = (f"no period ≤ {m_max} is close yet (best strobe residual {r_now:.1e} at "
+            f"period {m})" if vague else
+            f"closest to {cand}, strobe residual {r_now:.1e} > rtol {rtol:g}")
+    trend = (f", shrinking e-fold every {1 / rate:.3g} periods" if shrinking else
+             (f", not shrinking over the last {tf - t_e:.4g} periods" if long_enough else ""))
+    short = total < SETTLE_DAMPING_TIMES * T
+    if short or shrinking:
+        why = (f"only {total / T:.2g} damping times 2/δ = {T:.4g} periods" if short
+               else "the residual is still shrinking")
+        return Classification(
+            "transient",
+            f"not settled after {total:.4g} periods ({why}): {near}{trend}; about "
+            f"{needed:.2g} more periods needed", **fields)
+    return Classification(
+        "other",
+        f"not silent and no period ≤ {m_max} after {total:.4g} periods "
+        f"({total / T:.2g} damping times) and the residual {r_now:.1e} at period {m} is "
+        "not shrinking: quasi-periodic, chaotic or of longer period", **fields)
 
 
 # --------------------------------------------------------------------------- public API
@@ -1019,6 +1283,101 @@ def simulate(delta: float = FIG17["delta"], eps: float = FIG17["eps"], beta: flo
     return traj
 
 
+# --------------------------------------------------------------------------- long runs
+@dataclass
+class LongRun:
+    """Result of :func:`simulate_long`: the last chunk plus totals over the whole run."""
+
+    traj: Trajectory  # the last chunk: its events, legs, strobe and classification
+    periods: float  # simulated in total
+    events: int  # events of every kind, in total
+    event_counts: dict  # {"contact_entry+": n, ...}, in total
+    pieces: list  # the earlier chunks, when kept
+    settled: bool  # settle mode: stopped because the classifier decided
+
+    @property
+    def classification(self) -> Classification:
+        return self.traj.classification
+
+    @property
+    def attractor(self) -> str:
+        return self.traj.attractor
+
+
+def default_settle_periods(delta: float) -> float:
+    """Periods ``simulate_long(settle=True)`` allows by default: 20 damping times 2/δ
+    (a transient of size 1 decays to 2e-9 in them), at least 10³, at most 5·10⁶."""
+    return float(min(max(40 / float(delta), 1e3), 5e6))
+
+
+def simulate_long(delta: float = FIG17["delta"], eps: float = FIG17["eps"],
+                  beta: float = FIG17["beta"], kappa: float | None = FIG17["kappa"],
+                  y0: float = 0.0, v0: float | None = None, t0: float = 0.0,
+                  periods: float | None = None, r: float = 1.0, *, settle: bool = False,
+                  chunk: float | None = None, dense: bool | int = False, keep: bool = False,
+                  progress: Callable[[str], None] | None = None, tail: int | None = None,
+                  m_max: int = 60, rtol: float = 1e-7) -> LongRun:
+    """Run eq. (14) for many periods in chunks, classifying the tail as it goes.
+
+    Each chunk is a :func:`simulate` from the previous chunk's final state (an exact
+    split of the leg in progress: nothing is lost beyond an ulp). Only the last chunk is
+    kept (``keep=True`` keeps them all, e.g. for a plot); event counts are totalled.
+    After every chunk the tail is classified (:func:`diagnose`) with the whole run's
+    length and the residuals of earlier chunks, so "transient" versus "other" is judged
+    on the run, not the chunk. ``settle=True``: stop as soon as the verdict is no longer
+    "transient", after at most ``periods`` (default :func:`default_settle_periods`).
+    ``progress`` receives a one-line report at most about once a second.
+    """
+    if v0 is None:
+        v0 = 2 * math.pi * float(delta)
+    if periods is None:
+        periods = default_settle_periods(delta) if settle else 200.0
+    _validate(delta, eps, beta, kappa, y0, v0, t0, min(float(periods), 1e7), r)
+    periods = float(periods)
+    T = 2 / float(delta)
+    if chunk is None:
+        chunk = min(max(T / 4, 2000.0), 5e4)
+    chunk = float(chunk)
+    done, pieces, prior, n_ev, counts = 0.0, [], [], 0, {}
+    tr = None
+    start = last_report = time.perf_counter()
+    settled = False
+    while done < periods:
+        step = min(chunk, periods - done)
+        if periods - done - step < 1e-9 * periods:
+            step = periods - done
+        tr = simulate(delta, eps, beta, kappa, y0=y0, v0=v0, t0=t0 + done, periods=step, r=r,
+                      dense=dense)
+        tr.prior_periods = done
+        tr.prior_residuals = list(prior)
+        done += step
+        for _, kind, side, _ in tr.events:
+            key = f"{kind}{'+' if side > 0 else '-'}"
+            counts[key] = counts.get(key, 0) + 1
+        n_ev += len(tr.events)
+        c = tr.classification
+        now = time.perf_counter()
+        finished = done >= periods or tr.status != "ok" or (settle and c.label != "transient")
+        if progress is not None and (finished or now - last_report >= 1.0):
+            last_report = now
+            extra = ""
+            if c.label == "transient" and c.residual is not None:
+                cand = f"closest P({c.m},{c.n_plus},{c.n_minus})" if c.m else "no candidate yet"
+                extra = f" ({cand}, residual {c.residual:.1e})"
+            progress(f"simulate: {done:.6g}/{periods:.6g} periods, {n_ev} events, "
+                     f"{now - start:.1f} s: {c.label}{extra}")
+        if finished:
+            settled = settle and c.label != "transient"
+            break
+        if keep:
+            pieces.append(tr)
+        prior.append((float(tr.final[0]), c.residuals))
+        _, y0, v0 = tr.final
+        y0, v0 = float(y0), float(v0)
+    return LongRun(traj=tr, periods=done, events=n_ev, event_counts=counts, pieces=pieces,
+                   settled=settled)
+
+
 # --------------------------------------------------------------------------- batch mode
 @dataclass
 class BatchResult:
@@ -1048,8 +1407,16 @@ def simulate_batch(delta: float = FIG17["delta"], eps: float = FIG17["eps"],
     resolved with the same certificates as :func:`simulate` (convex-freeplay envelopes
     and the two-zero Hermite bound in contact), vectorised. Trajectories whose leg no
     fast certificate covers (non-convex freeplay, near-sticking contacts, starts inside
-    contact) are finished by the scalar engine, so the result never steps over a
-    crossing either.
+    contact, chattering into sticking) are finished by the scalar engine, so the result
+    never steps over a crossing either; so are the last few event-rich trajectories,
+    when a round's fixed numpy overhead would exceed the scalar cost.
+
+    Per round and leg the cost is about one flow evaluation: the freeplay crossing is
+    started from the undamped surrogate's root and the contact exit from π/ω plus the
+    first-order delay of the drive, each refined by one degree-5 Taylor step
+    (re-evaluated only for the few not yet accepted); the turning-point question of
+    down-going legs is settled by the surrogate and an O(δσ³) bound, without a flow
+    evaluation, except within that bound of −β.
     """
     y0 = np.atleast_1d(np.asarray(y0, dtype=float))
     if v0 is None:
@@ -1082,296 +1449,544 @@ def simulate_batch(delta: float = FIG17["delta"], eps: float = FIG17["eps"],
 
 
 def _np_first_pos_root(c, b, h):
-    """Vectorised :func:`_first_pos_root` for h ≠ 0."""
-    with np.errstate(invalid="ignore", divide="ignore"):
-        disc = b * b - 4 * h * c
-        sq = np.sqrt(np.where(disc >= 0, disc, 0.0))
-        q = np.where(b >= 0, -(b + sq) / 2, -(b - sq) / 2)
-        r1 = q / h
-        r2 = np.where(q != 0, c / q, np.inf)
-        r1 = np.where(r1 > 0, r1, np.inf)
-        r2 = np.where(r2 > 0, r2, np.inf)
-        out = np.minimum(r1, r2)
-        zero_c = c == 0
-        out = np.where(zero_c, np.where(-b / h > 0, -b / h, np.inf), out)
-        out = np.where(disc < 0, np.inf, out)
-    return out
+    """Vectorised :func:`_first_pos_root` for h ≠ 0 (∞ where there is no root).
+
+    IEEE arithmetic covers the special cases of the scalar version without masks: a
+    negative discriminant gives NaN (→ ∞), and c == 0 gives the roots 0 and −b/h of
+    which only −b/h > 0 survives.
+    """
+    disc = b * b - 4 * h * c
+    sq = np.sqrt(disc)
+    # Stable quadratic formula: no cancellation between b and √disc.
+    q = -0.5 * (b + np.where(b >= 0, sq, -sq))
+    r1 = q / h
+    r2 = c / q
+    r1 = np.where(r1 > 0, r1, np.inf)
+    r2 = np.where(r2 > 0, r2, np.inf)
+    return np.minimum(r1, r2)
+
+
+def _cos_sin(t):
+    """(cos 2πt, sin 2πt) for arrays of times, reduced to [−½, ½] periods first.
+
+    t − rint(t) is exact, and numpy's cos/sin are ~1.5× faster on [−π, π] than on the
+    few periods a leg spans (why: they are a large part of each round).
+    """
+    ph = (2 * math.pi) * (t - np.rint(t))
+    return np.cos(ph), np.sin(ph)
 
 
 def _batch(d, e, b, kappa, y0, v0, t0, periods, r, max_rounds):
     with np.errstate(invalid='ignore', divide='ignore', over='ignore'):
-        return _batch_impl(d, e, b, kappa, y0, v0, t0, periods, r, max_rounds)
+        return _Batch(d, e, b, kappa, y0, v0, t0, periods, r).run(max_rounds)
 
 
-def _batch_impl(d, e, b, kappa, y0, v0, t0, periods, r, max_rounds):
-    N = y0.size
-    pi = math.pi
-    F0, Fmin = 4 * pi * d + e, 4 * pi * d - e
-    fourpid, twopi = 4 * pi * d, 2 * pi
-    t_end = t0 + periods
-    t = np.full(N, t0)
-    y, v = y0.copy(), v0.copy()
-    regime = np.zeros(N, dtype=np.int64)
-    if kappa is not None:
-        regime[(y > b) | ((y == b) & (v > 0))] = 1
-        regime[(y < -b) | ((y == -b) & (v < 0))] = -1
-        k2 = 2 * kappa
-        omega = math.sqrt(2 * kappa - d * d / 4)
-        half = pi / omega
-    n_plus = np.zeros(N, dtype=np.int64)
-    n_minus = np.zeros(N, dtype=np.int64)
-    n_ev = np.zeros(N, dtype=np.int64)
-    done = np.zeros(N, dtype=bool)
-    fallback = np.zeros(N, dtype=bool)
-    # Trajectories starting inside contact (not on its boundary) go to the scalar engine.
-    if kappa is not None:
-        fallback |= regime != 0
-    m = _gn
+#: Fixed number of Newton steps on the local degree-5 Taylor polynomial (see
+#: :meth:`_Batch._taylor`): from x₀ = −g/g' the error shrinks like C·err² with
+#: C = |g''/2g'| ≈ 0.3 at Fig. 17, i.e. 3e-7 → 3e-14 → 3e-28 for the largest step the
+#: truncation tests accept (|x| ≈ 1e-3); the last correction is checked besides.
+_TAYLOR_NEWTON = 3
+#: Newton steps on the undamped surrogate for the first freeplay evaluation point.
+_GUESS_STEPS = 2
+#: Flow evaluations allowed per root before the trajectory goes to the scalar engine.
+_ROOT_ITERS = 8
+#: Below this many live trajectories a round's fixed numpy overhead exceeds what the
+#: scalar engine (~15 µs per event) needs for them, so they are finished there.
+_SCALAR_TAIL = 12
 
-    def taylor_step(sgn, kk2, tt, s, g0, g1):
-        """Vectorised step of :meth:`_Engine._taylor_root`: Newton on the degree-5
-        Taylor polynomial whose derivatives come from the regime ODE."""
-        ph = twopi * (tt + s)
-        c, sn = np.cos(ph), np.sin(ph)
-        f0 = sgn * (fourpid + e * c)
-        f1 = -sgn * twopi * e * sn
-        f2 = -sgn * twopi**2 * e * c
-        f3 = sgn * twopi**3 * e * sn
-        f4 = sgn * twopi**4 * e * c
-        g2 = f0 - d * g1 - kk2 * g0
-        g3 = f1 - d * g2 - kk2 * g1
-        g4 = f2 - d * g3 - kk2 * g2
-        g5 = f3 - d * g4 - kk2 * g3
-        g6 = f4 - d * g5 - kk2 * g4
-        a2, a3, a4, a5 = g2 / 2, g3 / 6, g4 / 24, g5 / 120
-        x = -g0 / g1
-        for _ in range(4):
-            p = g0 + x * (g1 + x * (a2 + x * (a3 + x * (a4 + x * a5))))
-            dp = g1 + x * (2 * a2 + x * (3 * a3 + x * (4 * a4 + x * 5 * a5)))
-            x = x - p / dp
-        x6 = x**6
-        trunc = (np.abs(g6) + twopi**4 * e) * x6 / 720
-        acc = trunc <= 2.0**-50 * np.abs(g1) * (np.abs(tt) + np.abs(s) + 1)
-        vv = g1 + x * (g2 + x * (g3 / 2 + x * (g4 / 6 + x * g5 / 24)))
-        return x, vv, acc
 
-    def halley_fp(idx, lvl, lo, hi, guess):
-        tt, yy, vv = t[idx], y[idx], v[idx]
-        s = np.clip(guess, lo, hi)
-        ok = np.zeros(idx.size, dtype=bool)
-        vs = np.zeros(idx.size)
-        for _ in range(8):
-            ys, vs_ = m.freeplay_state(tt, s, yy, vv, d, e)
-            x, vn, acc = taylor_step(1.0, 0.0, tt, s, ys - lvl, vs_)
-            new = s + x
-            inb = np.isfinite(new) & (new >= lo) & (new <= hi)
-            fin = acc & inb & ~ok
-            vs = np.where(fin, vn, vs)
-            s = np.where(ok, s, np.where(inb, new, (lo + hi) / 2))
-            ok |= fin
-            if ok.all():
-                break
-        return s, vs, ok
+class _Batch:
+    """Lockstep event-driven integration of many trajectories (see simulate_batch).
 
-    rounds = 0
-    while True:
-        live = ~done & ~fallback
-        nlive = int(live.sum())
-        if nlive == 0:
-            break
-        if nlive * 200 < N and rounds > 8:
-            # Long tail of event-rich trajectories: numpy overhead per round would
-            # dominate; the scalar engine (same certificates) finishes them.
-            fallback |= live
-            break
-        rounds += 1
-        if rounds > max_rounds:
-            fallback |= live
-            break
-        # ---------------- freeplay legs
-        fi = np.nonzero(live & (regime == 0))[0]
-        if fi.size:
-            tt, yy, vv = t[fi], y[fi], v[fi]
-            W = t_end - tt
-            vmax = np.abs(vv) + F0 * W
-            amax = F0 + d * vmax
-            amin = Fmin - d * vmax
-            convex = amin > 0
-            with np.errstate(divide="ignore", invalid="ignore"):
-                vmin_ = np.minimum(vv, 0.0)
-                ymin_lo = yy - vmin_ ** 2 / (2 * amin)
-                ymin_hi = yy - vmin_ ** 2 / (2 * amax)
-            up = convex & ((vv >= 0) | (ymin_lo > -b))
-            dn = convex & ~up & (ymin_hi < -b)
-            amb = ~(up | dn)
-            # Convex but ambiguous about −β: locate the turning point y' = 0 (y' is
-            # monotone there) and restart the leg from it; non-convex: scalar engine.
-            tp_ = amb & convex & (vv < 0)
-            hi_cap = np.full(fi.size, np.inf)
-            fallback[fi[amb & ~tp_]] = True
-            if tp_.any():
-                kk = fi[tp_]
-                lo_m = -vv[tp_] / amax[tp_]
-                hi_m = -vv[tp_] / amin[tp_]
-                sm = -vv[tp_] / (fourpid - d * vv[tp_])
-                okm = np.zeros(kk.size, dtype=bool)
-                for _ in range(30):
-                    ym_, vm_ = m.freeplay_state(t[kk], sm, y[kk], v[kk], d, e)
-                    am_ = fourpid + e * np.cos(twopi * (t[kk] + sm)) - d * vm_
-                    stp = -vm_ / am_
-                    nw = np.clip(sm + stp, lo_m, hi_m)
-                    okm |= np.abs(stp) <= 1e-13
-                    sm = np.where(okm, sm, nw)
-                    if okm.all():
-                        break
-                ym_, vm_ = m.freeplay_state(t[kk], sm, y[kk], v[kk], d, e)
-                below = ym_ <= -b
-                fallback[kk[~okm]] = True
-                # Turning point inside freeplay: continue the leg from there next round.
-                mv = okm & ~below & (sm < W[tp_])
-                jm = kk[mv]
-                t[jm] += sm[mv]
-                y[jm], v[jm] = ym_[mv], vm_[mv]
-                # Dips below −β before turning: the crossing is on the decreasing branch.
-                dn_idx = np.nonzero(tp_)[0][okm & below]
-                dn[dn_idx] = True
-                amb[dn_idx] = False
-                hi_cap[dn_idx] = sm[okm & below]
-                # Turning point after the end: y decreases on the whole window.
-                tl = okm & ~below & (sm >= W[tp_])
-                tail_ = np.nonzero(tp_)[0][tl]
-                if tail_.size:
-                    yw, vw = m.freeplay_state(t[fi[tail_]], W[tail_], y[fi[tail_]], v[fi[tail_]], d, e)
-                    cross = yw <= -b
-                    dn[tail_[cross]] = True
-                    amb[tail_[cross]] = False
-                    hi_cap[tail_[cross]] = W[tail_[cross]]
-                    q = fi[tail_[~cross]]
-                    y[q], v[q], t[q] = yw[~cross], vw[~cross], t_end
-                    done[q] = True
-            lvl = np.where(up, b, -b)
-            lo = np.where(up, _np_first_pos_root(yy - b, vv, amax / 2),
-                          _np_first_pos_root(yy + b, vv, amin / 2))
-            hi = np.where(up, _np_first_pos_root(yy - b, vv, amin / 2),
-                          _np_first_pos_root(yy + b, vv, amax / 2))
-            hi = np.minimum(hi, hi_cap)
-            sel = ~amb & ~done[fi]
-            # Undamped surrogate guess (as in the scalar engine).
-            ck, sn = np.cos(twopi * tt), np.sin(twopi * tt)
-            a0 = fourpid - d * vv
-            c4 = e / (twopi * twopi)
-            sig = np.where(np.isfinite(hi), (lo + hi) / 2, lo)
-            for _ in range(4):
-                ph = twopi * (tt + sig)
-                f = yy - lvl + vv * sig + a0 * sig * sig / 2 + c4 * (ck - np.cos(ph) - twopi * sig * sn)
-                fpr = vv + a0 * sig + e * (np.sin(ph) - sn) / twopi
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    new = sig - f / fpr
-                sig = np.where(np.isfinite(new) & (new >= lo) & (new <= hi), new, sig)
-            beyond = sel & (lo > W)
-            ii = np.nonzero(sel & ~beyond)[0]
-            if ii.size:
-                s, vs, ok = halley_fp(fi[ii], lvl[ii], lo[ii], hi[ii], sig[ii])
-                fallback[fi[ii[~ok]]] = True
-                okk = ok & (s <= W[ii])
-                late = ok & (s > W[ii])
-                beyond[ii[late]] = True
-                jj = fi[ii[okk]]
-                side = np.where(lvl[ii[okk]] > 0, 1, -1)
-                t[jj] = t[jj] + s[okk]
-                y[jj] = side * b
-                n_ev[jj] += 1
-                n_plus[jj] += side > 0
-                n_minus[jj] += side < 0
-                if kappa is None:
-                    v[jj] = -r * vs[okk]
-                    # Chattering into sticking: hand to the scalar engine.
-                    stick = v[jj] ** 2 <= 2 * F0 * 64 * 2.0**-52 * b
-                    fallback[jj[stick]] = True
-                else:
-                    v[jj] = vs[okk]
-                    regime[jj] = side
-            bi = fi[beyond]
-            if bi.size:
-                y[bi], v[bi] = m.freeplay_state(t[bi], t_end - t[bi], y[bi], v[bi], d, e)
-                t[bi] = t_end
-                done[bi] = True
-        # ---------------- contact legs
+    State per trajectory: time as integer base ``tb`` + fraction ``tf`` ∈ [0, 1) (the
+    forcing has period 1 and the flows depend on t₀ only through cos/sin 2πt₀, so the
+    phase stays accurate to ulp(1) in long runs, as in the scalar engine), y, y' and the
+    regime. Every round resolves one leg for each live trajectory; all work arrays are
+    compressed to the trajectories still unresolved, so converged ones cost nothing.
+    """
+
+    def __init__(self, d, e, b, kappa, y0, v0, t0, periods, r):
+        pi = math.pi
+        self.d, self.e, self.b, self.kappa, self.r = d, e, b, kappa, r
+        self.F0, self.Fmin = 4 * pi * d + e, 4 * pi * d - e
+        self.fourpid, self.twopi = 4 * pi * d, 2 * pi
+        self.t_end = t0 + periods
+        N = y0.size
+        base = math.floor(t0)
+        self.tb = np.full(N, float(base))
+        self.tf = np.full(N, t0 - base)
+        self.y, self.v = y0.copy(), v0.copy()
+        self.regime = np.zeros(N, dtype=np.int64)
+        self.n_plus = np.zeros(N, dtype=np.int64)
+        self.n_minus = np.zeros(N, dtype=np.int64)
+        self.n_ev = np.zeros(N, dtype=np.int64)
+        self.done = np.zeros(N, dtype=bool)
+        self.fallback = np.zeros(N, dtype=bool)
         if kappa is not None:
-            ci = np.nonzero(live & (regime != 0) & ~fallback)[0]
-            if ci.size:
-                tt, yy, vv = t[ci], y[ci], v[ci]
-                sg = regime[ci].astype(float)
-                W = t_end - tt
-                s = np.full(ci.size, half)
-                ok = np.zeros(ci.size, dtype=bool)
-                vs = np.zeros(ci.size)
-                plus = sg > 0
-                for _ in range(8):
-                    ys_ = np.empty(ci.size)
-                    vs_ = np.empty(ci.size)
-                    if plus.any():
-                        ys_[plus], vs_[plus] = m.contact_plus_state(tt[plus], s[plus], yy[plus], vv[plus], d, e, b, kappa)
-                    if (~plus).any():
-                        ys_[~plus], vs_[~plus] = m.contact_minus_state(tt[~plus], s[~plus], yy[~plus], vv[~plus], d, e, b, kappa)
-                    g = sg * (ys_ - sg * b)
-                    gp = sg * vs_
-                    x, gpn, acc = taylor_step(sg, k2, tt, s, g, gp)
-                    new = s + x
-                    inb = np.isfinite(new) & (new > 0)
-                    fin = acc & inb & ~ok
-                    vs = np.where(fin, sg * gpn, vs)
-                    s = np.where(ok | ~inb, s, new)
-                    ok |= fin
-                    if ok.all():
-                        break
-                # Two-zero Hermite certificate (see module docstring).
-                gp0 = sg * vv
-                gpe = -sg * vs
-                sE = np.abs(gp0) + F0 * s
-                G0 = sE / math.sqrt(k2)
-                G1 = sE
-                G2 = F0 + d * G1 + k2 * G0
-                G3 = 2 * pi * e + d * G2 + k2 * G1
-                G4 = 4 * pi * pi * e + d * G3 + k2 * G2
-                cert = ok & (s > 0) & (np.minimum(gp0, gpe) > G4 * s**3 / 96 * (1 + 1e-9))
-                fallback[ci[~cert]] = True
-                fin_in = cert & (s <= W)
-                jj = ci[fin_in]
-                t[jj] = t[jj] + s[fin_in]
-                y[jj] = sg[fin_in] * b
-                v[jj] = vs[fin_in]
-                regime[jj] = 0
-                n_ev[jj] += 1
-                past = ci[cert & (s > W)]
-                if past.size:
-                    sgp = regime[past]
-                    yp, vp = m.contact_plus_state(t[past], t_end - t[past], y[past], v[past], d, e, b, kappa)
-                    ym, vm = m.contact_minus_state(t[past], t_end - t[past], y[past], v[past], d, e, b, kappa)
-                    y[past] = np.where(sgp > 0, yp, ym)
-                    v[past] = np.where(sgp > 0, vp, vm)
-                    t[past] = t_end
-                    done[past] = True
-    # Scalar engine for the rest: it continues from the batch state at its time.
-    for i in np.nonzero(fallback & ~done)[0]:
-        rem = t_end - t[i]
-        if rem <= 0:
-            continue
-        eng = _Engine(_FLOAT, d, e, b, kappa, r, 10_000_000)
-        eng_entry = kappa is not None and regime[i] != 0 and abs(y[i]) == b
-        (tf, yf, vf), evs, _, _ = _run_from(eng, t[i], y[i], v[i], t_end, int(regime[i]), eng_entry)
-        t[i], y[i], v[i] = tf, yf, vf
-        for (_, kd, sd, _) in evs:
-            if kd in ("impact", "contact_entry"):
-                n_plus[i] += sd > 0
-                n_minus[i] += sd < 0
-            if kd in ("impact", "contact_entry", "contact_exit"):
-                n_ev[i] += 1
-    return BatchResult(t=t, y=y, v=v, n_plus=n_plus, n_minus=n_minus, n_events=n_ev,
-                       fallback=fallback)
+            y, v = self.y, self.v
+            self.regime[(y > b) | ((y == b) & (v > 0))] = 1
+            self.regime[(y < -b) | ((y == -b) & (v < 0))] = -1
+            # Starts inside contact (not on its boundary) go to the scalar engine.
+            self.fallback |= self.regime != 0
+            self.k2 = 2 * kappa
+            self.omega = math.sqrt(2 * kappa - d * d / 4)  # eq. (29)
+            self.half = pi / self.omega
+            # Damped free oscillation: its zero after g(0) = 0 is exactly π/ω; a constant
+            # push F̄ on the g-equation delays it by F̄ e^{δπ/2ω}/(κ g'(0)) (first order).
+            self.delay = math.exp(d * pi / (2 * self.omega)) / kappa
+        tp = self.twopi
+        # max |F'|, |F''| for the bound on |g⁽⁴⁾| of the two-zero Hermite certificate.
+        self.F1, self.F2 = tp * e, tp * tp * e
+        self.tp2, self.tp3, self.tp4 = tp * tp, tp ** 3, tp ** 4
 
+    # ------------------------------------------------------------------ helpers
+    def _remaining(self, idx):
+        return (self.t_end - self.tb[idx]) - self.tf[idx]
 
-def _run_from(eng, t, y, v, t_end, regime, entry):
-    """Scalar continuation of a batch trajectory; the driver re-derives the regime from
-    (y, y') on the closed boundary exactly as for a fresh start."""
-    return eng.run(t, y, v, t_end, record_legs=False)
+    def _advance(self, idx, s, y, v):
+        """Move trajectories idx to time tf + s with state (y, v), renormalising tf."""
+        tn = self.tf[idx] + s
+        k = np.floor(tn)
+        self.tb[idx] += k
+        self.tf[idx] = tn - k
+        self.y[idx] = y
+        self.v[idx] = v
+
+    def _finish(self, idx, y, v):
+        self.tb[idx] = self.t_end
+        self.tf[idx] = 0.0
+        self.y[idx] = y
+        self.v[idx] = v
+        self.done[idx] = True
+
+    def _taylor(self, sgn, k2, t0, s, g0, g1, trig=None):
+        """Vectorised step of :meth:`_Engine._taylor_root`.
+
+        Derivatives g⁽ⁿ⁾ come from the regime ODE g'' = ±F − δg' − 2κg (κ = 0 in
+        freeplay); Newton on the degree-5 Taylor polynomial gives the step x, accepted
+        when the truncation bounds on the zero and on g' there, and the last Newton
+        correction, are below ~ulp. ``trig``: cos/sin 2π(t0 + s) when the caller has them.
+        Returns (x, g'(s + x), accepted).
+        """
+        d, e = self.d, self.e
+        if trig is None:
+            trig = _cos_sin(t0 + s)
+        ec = e * trig[0]
+        es = e * trig[1]
+        f0 = sgn * (self.fourpid + ec)
+        f1 = (-self.twopi * sgn) * es
+        f2 = (-self.tp2 * sgn) * ec
+        f3 = (self.tp3 * sgn) * es
+        f4 = (self.tp4 * sgn) * ec
+        if k2 == 0:
+            g2 = f0 - d * g1
+            g3 = f1 - d * g2
+            g4 = f2 - d * g3
+            g5 = f3 - d * g4
+            g6 = f4 - d * g5
+        else:
+            g2 = f0 - d * g1 - k2 * g0
+            g3 = f1 - d * g2 - k2 * g1
+            g4 = f2 - d * g3 - k2 * g2
+            g5 = f3 - d * g4 - k2 * g3
+            g6 = f4 - d * g5 - k2 * g4
+        a2, a3, a4, a5 = g2 * 0.5, g3 * (1 / 6), g4 * (1 / 24), g5 * (1 / 120)
+        b2, b3, b4, b5 = g2, g3 * 0.5, g4 * (1 / 6), g5 * (1 / 24)  # coefficients of p'
+        x = -g0 / g1
+        for _ in range(_TAYLOR_NEWTON):
+            p = g0 + x * (g1 + x * (a2 + x * (a3 + x * (a4 + x * a5))))
+            dp = g1 + x * (b2 + x * (b3 + x * (b4 + x * b5)))
+            dx = p / dp
+            x = x - dx
+        x2 = x * x
+        x4 = x2 * x2
+        tol = 2.0**-50 * (t0 + s + 1)  # t0 ∈ [0, 1), s ≥ 0: ~ulp of the event time
+        c6 = np.abs(g6) + self.tp4 * e  # ≳ |g⁽⁶⁾| near s
+        ag1 = np.abs(g1)
+        # The zero moves by ≤ c6 x⁶/720 / |g'|; g' (the exit or impact velocity) by
+        # ≤ c6 |x|⁵/120, which must stay below ulp(g') as well.
+        acc = ((c6 * (x4 * x2) * (1 / 720) <= tol * ag1) & (np.abs(dx) <= tol)
+               & (c6 * (x4 * np.abs(x)) * (1 / 120) <= 2.0**-50 * ag1))
+        gp = g1 + x * (g2 + x * (b3 + x * (b4 + x * b5)))
+        return x, gp, acc
+
+    def _fp_root(self, tt, yy, vv, lvl, lo, hi, guess, cph, sph):
+        """Crossing y = lvl of the freeplay flow from (tt, yy, vv) in [lo, hi].
+
+        Returns (s, y'(s), ok). Each iteration evaluates the flow only where the root is
+        not yet accepted (why: most are accepted at the first evaluation). guess lies in
+        [lo, hi]; cph, sph are cos/sin 2π(tt + guess).
+        """
+        n = tt.size
+        s_out = np.zeros(n)
+        v_out = np.zeros(n)
+        ok = np.zeros(n, dtype=bool)
+        act = np.arange(n)
+        s = guess
+        fp = _gn.freeplay_state
+        trig = (cph, sph)
+        ta, ya, va, la, lo_a, hi_a = tt, yy, vv, lvl, lo, hi  # first pass: all of them
+        for it in range(_ROOT_ITERS):
+            if it:
+                ta, ya, va, la = tt[act], yy[act], vv[act], lvl[act]
+                lo_a, hi_a = lo[act], hi[act]
+            ys, vs = fp(ta, s, ya, va, self.d, self.e)
+            x, vn, acc = self._taylor(1.0, 0.0, ta, s, ys - la, vs, trig)
+            trig = None
+            new = s + x
+            inb = (new >= lo_a) & (new <= hi_a)  # False for NaN
+            fin = acc & inb
+            if fin.any():
+                j = act[fin]
+                s_out[j] = new[fin]
+                v_out[j] = vn[fin]
+                ok[j] = True
+            keep = ~fin
+            if not keep.any():
+                break
+            act = act[keep]
+            s = np.where(inb, new, 0.5 * (lo_a + hi_a))[keep]  # bisect when it leaves
+        return s_out, v_out, ok
+
+    # ------------------------------------------------------------------ freeplay legs
+    def freeplay_round(self, fi):
+        """One freeplay leg (eq. 16) for each trajectory in fi (see _Engine.freeplay_leg).
+
+        Convex legs only (y'' ≥ a_min > 0 on the window, eq. 37); others go to the
+        scalar engine. The side is decided by the quadratic envelopes: up (the lower
+        envelope stays above −β, or y' ≥ 0), down (the upper envelope reaches −β inside
+        the window), or ambiguous, which locates the turning point y' = 0.
+        """
+        d, e, b = self.d, self.e, self.b
+        F0, Fmin = self.F0, self.Fmin
+        fp = _gn.freeplay_state
+        tt, yy, vv = self.tf[fi], self.y[fi], self.v[fi]
+        rem = self._remaining(fi)
+        av = np.abs(vv)
+        # Envelope window, as in _Engine.freeplay_leg (why: a_min > 0 on long runs).
+        Wc = _WINDOW + 4 * av / Fmin if Fmin > 0 else np.full(fi.size, _WINDOW)
+        capped = rem > Wc
+        W = np.minimum(rem, Wc)
+        vmax = av + F0 * W
+        amax = F0 + d * vmax
+        amin = Fmin - d * vmax
+        convex = amin > 0
+        if not convex.all():
+            self.fallback[fi[~convex]] = True
+        ymin_lo = yy - (vv * vv) / (2 * amin)
+        up = convex & ((vv >= 0) | (ymin_lo > -b))
+        # up: latest +β crossing (lower envelope); else: the upper envelope's first −β,
+        # which certifies a downward crossing when it lies inside the window.
+        c = np.where(up, yy - b, yy + b)
+        hi = _np_first_pos_root(c, vv, np.where(up, amin, amax) * 0.5)
+        dn = convex & ~up & (hi <= W)
+        amb = convex & ~up & ~dn
+        if amb.any():
+            # Updates up/dn/hi; legs it restarts or finishes stay unselected.
+            self._turning(fi, amb, up, dn, hi, W, capped, amin, amax, tt, yy, vv)
+            c = np.where(up, yy - b, yy + b)  # some may have turned out to go up
+        sel = up | dn
+        lo = _np_first_pos_root(c, vv, np.where(up, amax, amin) * 0.5)
+        # No crossing in the window: continue from its end, or finish the run.
+        none = sel & (lo > W)
+        over = sel & ~none & (hi > W)
+        if over.any():
+            # The latest crossing is past the window (only at the end of the run): look
+            # at the window's end — crossed there, or not at all (one crossing at most).
+            k = np.nonzero(over)[0]
+            yw, vw = fp(tt[k], W[k], yy[k], vv[k], d, e)
+            crossed = np.where(up[k], yw >= b, yw <= -b)
+            hi[k[crossed]] = W[k[crossed]]
+            q = ~crossed
+            self._no_crossing(fi[k[q]], capped[k[q]], W[k[q]], yw[q], vw[q])
+            sel[k[q]] = False
+        if none.any():
+            k = np.nonzero(none)[0]
+            yw, vw = fp(tt[k], W[k], yy[k], vv[k], d, e)
+            self._no_crossing(fi[k], capped[k], W[k], yw, vw)
+        go = np.nonzero(sel & ~none)[0]
+        if not go.size:
+            return
+        tt, yy, vv, lo, hi, up = tt[go], yy[go], vv[go], lo[go], hi[go], up[go]
+        lvl = np.where(up, b, -b)
+        # Undamped surrogate guess (as in _Engine._freeplay_guess): cheap Newton steps
+        # from the bracket's midpoint. Its error, O(δ·Δy'·σ²) ≈ 1e-5, is far inside the
+        # radius in which one Taylor step on the exact flow is accepted (~4e-3).
+        twopi = self.twopi
+        ck, sn = _cos_sin(tt)
+        a0 = self.fourpid - d * vv
+        c4 = e / (twopi * twopi)
+        cy = yy - lvl
+        sig = 0.5 * (lo + hi)
+        for it in range(_GUESS_STEPS + 1):
+            cph, sph = _cos_sin(tt + sig)
+            if it == _GUESS_STEPS:
+                break  # cos/sin at the guess are reused by the first Taylor step
+            f = cy + sig * (vv + a0 * 0.5 * sig) + c4 * (ck - cph - twopi * sig * sn)
+            fpr = vv + a0 * sig + (e / twopi) * (sph - sn)
+            new = sig - f / fpr
+            sig = np.where((new >= lo) & (new <= hi), new, sig)
+        s, vs, ok = self._fp_root(tt, yy, vv, lvl, lo, hi, sig, cph, sph)
+        j = fi[go]
+        if not ok.all():
+            self.fallback[j[~ok]] = True
+            j, s, vs, up = j[ok], s[ok], vs[ok], up[ok]
+        if self.kappa is None:
+            vout = -self.r * vs
+            # Chattering into sticking (see _Engine.run): the scalar engine replays this
+            # leg from its start, so that the impact and the stick are decided (and
+            # counted) in one place, as in simulate().
+            stick = vout * vout <= 2 * F0 * 64 * 2.0**-52 * b
+            if stick.any():
+                self.fallback[j[stick]] = True
+                go_on = ~stick
+                j, s, vs, up, vout = j[go_on], s[go_on], vs[go_on], up[go_on], vout[go_on]
+        side = np.where(up, 1, -1)
+        self.n_ev[j] += 1
+        self.n_plus[j] += up
+        self.n_minus[j] += ~up
+        if self.kappa is None:
+            self._advance(j, s, side * b, vout)
+        else:
+            self._advance(j, s, side * b, vs)
+            self.regime[j] = side
+
+    def _no_crossing(self, idx, capped, W, yw, vw):
+        """The leg has no crossing in its window: restart it at the window's end (the leg
+        is split exactly there), or finish the run when the window reaches t_end."""
+        if capped.any():
+            self._advance(idx[capped], W[capped], yw[capped], vw[capped])
+        fin = ~capped
+        if fin.any():
+            self._finish(idx[fin], yw[fin], vw[fin])
+
+    def _turning(self, fi, amb, up, dn, hi, W, capped, amin, amax, tt, yy, vv):
+        """Convex legs going down whose minimum may or may not reach −β.
+
+        Locate the turning point y' = 0 (y' is monotone on a convex leg) by Newton on
+        [−y'/a_max, −y'/a_min]: if y ≤ −β there the crossing is on the decreasing branch
+        (down, bracket capped at the turning point); otherwise y stays above −β and the
+        leg goes up. Updates up/dn/hi in place.
+        """
+        d, e, b, fp = self.d, self.e, self.b, _gn.freeplay_state
+        k = np.nonzero(amb)[0]
+        lo_m = -vv[k] / amax[k]
+        hi_m = -vv[k] / amin[k]
+        late = hi_m > W[k]
+        if late.any():
+            # The turning point may lie after the window: look at the window's end.
+            kl = k[late]
+            Wl = W[kl]
+            yw, vw = fp(tt[kl], Wl, yy[kl], vv[kl], d, e)
+            dec = vw < 0  # y decreasing on the whole window
+            q = dec & (yw > -b)  # ... and still above −β: no crossing in it
+            if q.any():
+                self._no_crossing(fi[kl[q]], capped[kl[q]], Wl[q], yw[q], vw[q])
+            r_ = dec & (yw <= -b)  # crossed −β inside the window: down, bracket to W
+            dn[kl[r_]] = True
+            hi[kl[r_]] = Wl[r_]
+            # Not decreasing at the window's end: the turning point is inside it.
+            hi_m[late] = Wl
+            keep = ~late
+            keep[np.nonzero(late)[0][~dec]] = True
+            k, lo_m, hi_m = k[keep], lo_m[keep], hi_m[keep]
+        if not k.size:
+            return
+        # Decide most of them without a flow evaluation: the surrogate with the damping
+        # frozen at y'_k (as in _freeplay_guess) differs from y by e with e(0) = e'(0) = 0,
+        # |e''| = δ|y' − y'_k| ≤ δ a_max σ, so |e| ≤ δ a_max σ³/6 on [0, σ]; it is convex
+        # (a₀ − ε > 0), and its minimum decides the side unless it lies within that bound
+        # of −β. Only those go on to Newton on the exact flow.
+        tk, yk, vk = tt[k], yy[k], vv[k]
+        twopi, fourpid = self.twopi, self.fourpid
+        ck, sn = _cos_sin(tk)
+        a0 = fourpid - d * vk
+        c4 = e / (twopi * twopi)
+        su = np.minimum(np.maximum(-vk / (a0 + e * ck), lo_m), hi_m)
+        for _ in range(4):
+            cph, sph = _cos_sin(tk + su)
+            vu = vk + a0 * su + (e / twopi) * (sph - sn)
+            step = -vu / (a0 + e * cph)
+            su = np.minimum(np.maximum(su + step, lo_m), hi_m)
+        cph, sph = _cos_sin(tk + su)
+        yu = yk + su * (vk + a0 * 0.5 * su) + c4 * (ck - cph - twopi * su * sn)
+        vu = vk + a0 * su + (e / twopi) * (sph - sn)
+        # The surrogate's minimum is at least yu − vu²/(2(a₀ − ε)) (convexity), whether or
+        # not Newton has converged; the bound on e covers [0, hi_m] ∋ both turning points.
+        Eb = d * amax[k] * (hi_m * hi_m * hi_m) * (1 / 6)
+        sure = a0 > e
+        above_u = sure & (yu - vu * vu / (2 * (a0 - e)) - Eb > -b)
+        # Below: y(σ̂) ≤ y_u(σ̂) + E ≤ −β at the surrogate's turning point σ̂, so σ̂ lies
+        # between the two −β crossings and [lo, σ̂] brackets the first one only.
+        below_u = sure & ~above_u & (yu + Eb <= -b)
+        kb = k[below_u]
+        dn[kb] = True
+        hi[kb] = su[below_u]
+        ka = k[above_u]
+        up[ka] = True
+        hi[ka] = _np_first_pos_root(yy[ka] - b, vv[ka], amin[ka] * 0.5)
+        rest = ~(above_u | below_u)
+        if not rest.any():
+            return
+        k, lo_m, hi_m = k[rest], lo_m[rest], hi_m[rest]
+        sm = np.minimum(np.maximum(-vv[k] / (self.fourpid - d * vv[k]), lo_m), hi_m)
+        okm = np.zeros(k.size, dtype=bool)
+        twopi = self.twopi
+        for _ in range(30):
+            _, vm_ = fp(tt[k], sm, yy[k], vv[k], d, e)
+            am_ = self.fourpid + e * np.cos(twopi * (tt[k] + sm)) - d * vm_
+            stp = -vm_ / am_
+            okm |= np.abs(stp) <= 1e-13
+            sm = np.where(okm, sm, np.minimum(np.maximum(sm + stp, lo_m), hi_m))
+            if okm.all():
+                break
+        ym_, _ = fp(tt[k], sm, yy[k], vv[k], d, e)
+        if not okm.all():
+            self.fallback[fi[k[~okm]]] = True
+        below = okm & (ym_ <= -b)
+        dn[k[below]] = True
+        hi[k[below]] = sm[below]
+        # Minimum above −β: y' ≥ 0 afterwards, so the leg goes up to +β; its upward
+        # bracket from the leg's entry is the up envelope's (valid on the window).
+        above = okm & ~below
+        ka = k[above]
+        up[ka] = True
+        hi[ka] = _np_first_pos_root(yy[ka] - b, vv[ka], amin[ka] * 0.5)
+
+    # ------------------------------------------------------------------ contact legs
+    def contact_round(self, ci, npl):
+        """One contact leg (eqs. 15/17), entered at y = ±β, for each trajectory in ci
+        (the first npl at +β, the rest at −β, so each flow runs on a contiguous slice).
+
+        The exit is the zero of g = ±(y ∓ β) near π/ω (first-order guess for the push
+        of the drive), refined by the Taylor step; accepted only under the two-zero
+        Hermite certificate (module docstring); otherwise the scalar engine takes over.
+        """
+        d, e, b, kappa, k2 = self.d, self.e, self.b, self.kappa, self.k2
+        half = self.half
+        tt, yy, vv = self.tf[ci], self.y[ci], self.v[ci]
+        n = ci.size
+        sg = np.ones(n)
+        sg[npl:] = -1.0
+        gp0 = sg * vv
+        Fbar = sg * (self.fourpid + e * np.cos(self.twopi * (tt + 0.5 * half)))
+        dl = Fbar * self.delay / gp0
+        s = half + np.minimum(np.maximum(dl, -0.5 * half), 0.5 * half)
+        s_out = np.zeros(n)
+        gpe = np.zeros(n)
+        ok = np.zeros(n, dtype=bool)
+        act = np.arange(n)
+        cp, cm = _gn.contact_plus_state, _gn.contact_minus_state
+        ta, ya, va, sa = tt, yy, vv, sg  # first pass: all of them
+        for it in range(_ROOT_ITERS):
+            if it:
+                ta, ya, va, sa = tt[act], yy[act], vv[act], sg[act]
+            if act.size == n:
+                ys, vs = np.empty(n), np.empty(n)
+                if npl:
+                    ys[:npl], vs[:npl] = cp(ta[:npl], s[:npl], ya[:npl], va[:npl], d, e, b, kappa)
+                if npl < n:
+                    ys[npl:], vs[npl:] = cm(ta[npl:], s[npl:], ya[npl:], va[npl:], d, e, b, kappa)
+            else:
+                plus = sa > 0
+                ys, vs = np.empty(act.size), np.empty(act.size)
+                ip, im = np.nonzero(plus)[0], np.nonzero(~plus)[0]
+                ys[ip], vs[ip] = cp(ta[ip], s[ip], ya[ip], va[ip], d, e, b, kappa)
+                ys[im], vs[im] = cm(ta[im], s[im], ya[im], va[im], d, e, b, kappa)
+            g = sa * ys - b
+            x, gpn, acc = self._taylor(sa, k2, ta, s, g, sa * vs)
+            new = s + x
+            inb = new > 0  # False for NaN
+            fin = acc & inb
+            if fin.any():
+                j = act[fin]
+                s_out[j] = new[fin]
+                gpe[j] = -gpn[fin]
+                ok[j] = True
+            keep = ~fin
+            if not keep.any():
+                break
+            act = act[keep]
+            s = np.where(inb, new, s)[keep]
+        # Two-zero Hermite certificate: no zero of g on (0, s*) (module docstring).
+        sE = np.abs(gp0) + self.F0 * s_out
+        G0 = sE / math.sqrt(k2)
+        G2 = self.F0 + d * sE + k2 * G0
+        G3 = self.F1 + d * G2 + k2 * sE
+        G4 = self.F2 + d * G3 + k2 * G2
+        bound = G4 * (s_out * s_out * s_out) * (1 / 96) * (1 + 1e-9)  # 1e-9: rounding in g'
+        cert = ok & (s_out > 0) & (np.minimum(gp0, gpe) > bound)
+        if not cert.all():
+            self.fallback[ci[~cert]] = True
+        rem = self._remaining(ci)
+        fin_in = cert & (s_out <= rem)
+        j = ci[fin_in]
+        sgi = sg[fin_in]
+        self._advance(j, s_out[fin_in], sgi * b, -sgi * gpe[fin_in])
+        self.regime[j] = 0
+        self.n_ev[j] += 1
+        past = cert & (s_out > rem)
+        if past.any():
+            # The contact outlasts the run: the end state by the flow from its entry.
+            k = np.nonzero(past)[0]
+            pl = sg[k] > 0
+            yp, vp = cp(tt[k], rem[k], yy[k], vv[k], d, e, b, kappa)
+            ym, vm = cm(tt[k], rem[k], yy[k], vv[k], d, e, b, kappa)
+            self._finish(ci[k], np.where(pl, yp, ym), np.where(pl, vp, vm))
+
+    # ------------------------------------------------------------------ driver
+    def run(self, max_rounds):
+        N = self.y.size
+        rounds = 0
+        tail = min(_SCALAR_TAIL, N)
+        while True:
+            live = ~self.done & ~self.fallback
+            li = np.nonzero(live)[0]
+            if not li.size:
+                break
+            if li.size < tail and rounds > 0:
+                # A few event-rich trajectories left: the scalar engine is cheaper.
+                self.fallback[li] = True
+                break
+            rounds += 1
+            if rounds > max_rounds:
+                self.fallback[li] = True
+                break
+            reg = self.regime[li]
+            fi = li[reg == 0]
+            if fi.size:
+                self.freeplay_round(fi)
+            if self.kappa is not None:
+                # Includes the legs that entered contact in this round.
+                li = li[~self.done[li] & ~self.fallback[li]]
+                reg = self.regime[li]
+                cplus, cminus = li[reg > 0], li[reg < 0]
+                if cplus.size or cminus.size:
+                    self.contact_round(np.concatenate((cplus, cminus)), cplus.size)
+        return self._scalar_rest()
+
+    def _scalar_rest(self):
+        """Finish the fallback trajectories with the scalar engine, from the batch state."""
+        d, e, b, kappa, r = self.d, self.e, self.b, self.kappa, self.r
+        for i in np.nonzero(self.fallback & ~self.done)[0]:
+            # Pass the fraction and the end relative to the base (the scalar engine
+            # keeps its own base): the phase stays as accurate as in the batch.
+            tb = self.tb[i]
+            t_rel = self.t_end - tb
+            if t_rel - self.tf[i] <= 0:
+                continue
+            eng = _Engine(_FLOAT, d, e, b, kappa, r, 10_000_000)
+            (tfin, yf, vf), evs, _, status = eng.run(self.tf[i], self.y[i], self.v[i], t_rel,
+                                                     record_legs=False)
+            self.tb[i], self.tf[i] = tb, tfin
+            self.y[i], self.v[i] = yf, vf
+            self.done[i] = status == "ok"  # reached t_end
+            for (_, kd, sd, _) in evs:
+                if kd in ("impact", "contact_entry"):
+                    self.n_plus[i] += sd > 0
+                    self.n_minus[i] += sd < 0
+                if kd in ("impact", "contact_entry", "contact_exit"):
+                    self.n_ev[i] += 1
+        t = np.where(self.done, self.t_end, self.tb + self.tf)
+        return BatchResult(t=t, y=self.y, v=self.v, n_plus=self.n_plus, n_minus=self.n_minus,
+                           n_events=self.n_ev, fallback=self.fallback)
