@@ -22,7 +22,8 @@ def test_orbits_json_schema():
     r = run("orbits", "--json")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
-    assert set(d) == {"params", "silent", "orbits"}
+    assert set(d) == {"params", "silent", "orbits", "warnings"}
+    assert d["warnings"] == []  # Fig. 17 parameters are inside the asymptotic regime
     o = d["orbits"][0]
     for key in ("type", "m", "phase", "model", "phi", "v", "multipliers", "stable", "method", "verified"):
         assert key in o
@@ -76,3 +77,10 @@ def test_errata_lists_the_typos():
     assert r.returncode == 0
     for eq in ("(17)", "(70) m odd", "π³ should be π²"):
         assert eq in r.stdout
+
+
+def test_outside_the_regime_is_said():
+    """κδ² = 2.5e-9 is far from the scaling κ ~ 1/δ² (eq. 25): the JSON says so."""
+    r = run("orbits", "--kappa", "1", "--json")
+    assert r.returncode == 0, r.stderr
+    assert any("kappa·delta²" in w for w in json.loads(r.stdout)["warnings"])

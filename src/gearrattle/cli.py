@@ -98,7 +98,7 @@ def cmd_orbits(a):
     if a.json:
         _json_out({"params": {"delta": p.delta, "eps": p.eps, "beta": p.beta, "kappa": p.kappa},
                    "silent": {"exists": s["exists"], "eps_max": s["eps_max"]},
-                   "orbits": [o.as_json() for o in found]})
+                   "orbits": [o.as_json() for o in found], "warnings": p.regime_warnings()})
         return 0
     model = "impacting model (κ → ∞)" if p.kappa is None else f"PWL contact model, κ = {p.kappa:g}"
     print(f"δ = {p.delta:g}, ε = {p.eps:g}, β = {p.beta:g}; {model}")
