@@ -121,9 +121,17 @@ def verify_itinerary(fam, x: dict, m: int, params: Params, samples: int = 2001) 
             far = b + np.sign(y0) * y
             near = b - np.sign(y0) * y
             margin = np.minimum(far, near)
-            k = int(np.argmin(far))
-            report.append(f"leg {i} freeplay comes within {far[k]:.3g} of y = {'−' if y0 > 0 else '+'}β "
-                          f"at t = {t0 + s[k]:.6g}")
+            other = "−" if y0 > 0 else "+"
+            y_end, v_end = (float(np.asarray(a)) for a in _FLOWS[reg](t0, dur, y0, v0, params))
+            if np.sign(y_end) != np.sign(y0):
+                # It ends on the far boundary (P(m,1,1)): the grazing measure is the arrival
+                # speed there (v₂ of eqs. 133-136), not the distance, which is 0 at the end.
+                report.append(f"leg {i} freeplay reaches y = {other}β at t = {t0 + dur:.6g} with "
+                              f"|y'| = {abs(v_end):.3g}")
+            else:
+                k = int(np.argmin(far))
+                report.append(f"leg {i} freeplay comes within {far[k]:.3g} of y = {other}β "
+                              f"at t = {t0 + s[k]:.6g}")
         elif reg == "contact_plus":
             margin = y - b
         else:
