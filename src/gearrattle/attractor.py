@@ -1,0 +1,247 @@
+"""What a simulated run settles on: "silent", "P(m,n+,n-)" (Sec. 5.1), "transient",
+"other" or "undecided".
+
+:func:`diagnose` judges the stroboscopic samples of a run's tail (taken at integer t,
+eq. 14's forcing phase 0) against the damping time 2/δ over which transients die out;
+:func:`classify` gives its label. Used by :class:`gearrattle.simulation.Trajectory`
+and :func:`gearrattle.simulation.simulate_long`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from .simulation import Trajectory
+
+__all__ = ["Classification", "classify", "diagnose", "CLASS_LABELS", "SETTLE_DAMPING_TIMES"]
+
+#: Damping times 2/δ a run must span before a non-periodic tail may be called "other":
+#: transients decay like e^{−δt/2} (the Floquet multipliers of the rattling orbits have
+#: modulus e^{−δm/2} per m periods, eqs. 73-75), so a shorter run cannot tell a slowly
+#: converging transient from an attractor that is not periodic.
+SETTLE_DAMPING_TIMES = 3.0
+#: A residual that shrinks by at least this factor between two measurements one
+#: damping time or more apart is a transient still converging.
+_SHRINK = 2.0
+#: Best residuals at least this large name no candidate orbit (a transient far off).
+_VAGUE = 0.1
+CLASS_LABELS = ("silent", "P(m,n+,n-)", "transient", "other", "undecided")
+
+
+@dataclass
+class Classification:
+    """Verdict of :func:`diagnose`; ``str()`` is the label.
+
+    label — "silent", "P(m,n+,n-)", "transient" (not settled yet: the run is too short
+    to decide), "other" (long enough, and not silent nor periodic with m ≤ m_max) or
+    "undecided" (the run stopped early). reason — one sentence for people. m, n_plus,
+    n_minus — the period and contacts (PWL: entries) or impacts per period of the
+    orbit found, or of the closest candidate for a transient. residual — the largest
+    |X_k − X_{k−m}| over the tail (y in units of β, y' in units of max |y'|); rate —
+    its measured decay per period (None when not measurable); needed — estimated
+    further periods for the residual to reach rtol.
+    """
+
+    label: str
+    reason: str
+    periods: float = 0.0
+    damping_time: float = math.inf
+    m: int | None = None
+    n_plus: int | None = None
+    n_minus: int | None = None
+    residual: float | None = None
+    rtol: float | None = None
+    rate: float | None = None
+    needed: float | None = None
+    residuals: Any = field(default=None, repr=False)  # per m = 1..m_max, at t_end
+
+    def __str__(self):
+        return self.label
+
+    def as_dict(self):
+        out = {k: getattr(self, k) for k in ("label", "reason", "periods", "damping_time", "m",
+                                             "n_plus", "n_minus", "residual", "rtol", "rate",
+                                             "needed")}
+        out["damping_time"] = None if not math.isfinite(self.damping_time) else self.damping_time
+        return out
+
+
+def classify(traj: Trajectory, tail: int | None = None, m_max: int = 60, rtol: float = 1e-7) -> str:
+    """Name what ``traj`` settles on: "silent", "P(m,n+,n-)" (Sec. 5.1), "transient",
+    "other" or "undecided" — the label of :func:`diagnose` (which also gives the reason)."""
+    return diagnose(traj, tail=tail, m_max=m_max, rtol=rtol).label
+
+
+def _residuals(st, k, m_max, scale_v, beta):
+    """r_m = max over the last k samples of max(|Δy|/β, |Δy'|/scale_v), Δ = X_j − X_{j−m}."""
+    n = len(st)
+    out = np.full(m_max, np.inf)
+    for m in range(1, m_max + 1):
+        kk = min(max(k, 2 * m), n - m)
+        if kk < max(2, m):
+            break
+        a, b = st[n - kk:], st[n - kk - m:n - m]
+        out[m - 1] = max(np.max(np.abs(a[:, 1] - b[:, 1])) / beta,
+                         np.max(np.abs(a[:, 2] - b[:, 2])) / scale_v)
+    return out
+
+
+def diagnose(traj: Trajectory, tail: int | None = None, m_max: int = 60,
+             rtol: float = 1e-7) -> Classification:
+    """Classify the tail of a run and say why (Sec. 5.1 names, plus honest verdicts).
+
+    "silent": permanent contact at +β (Sec. 3) over the final part of the run (PWL:
+    proved by the energy bound, or no event in the last periods and y > β; impacting:
+    stuck on +β).
+    "P(m,n+,n-)": the stroboscopic samples X_k = (y, y')(k) repeat with period m
+    (smallest m ≤ m_max) to ``rtol`` over the last ``tail`` samples, and n± are the
+    contacts (PWL: entries) or impacts at ±β per m forcing periods, counted there.
+    Otherwise the run has not settled to either, and the verdict depends on how long
+    it is against the damping time T = 2/δ (transients decay like e^{−t/T}):
+    "transient" when the run (with its earlier chunks) spans fewer than
+    ``SETTLE_DAMPING_TIMES`` T, or its best residual is still shrinking between
+    measurements ≥ T apart — the reason names the closest candidate P(m,n+,n-) and
+    estimates the periods still needed; "other" when neither holds (quasi-periodic,
+    chaotic, or periodic with m > m_max); "undecided" when the run stopped early.
+    """
+    delta, beta = traj.params["delta"], traj.params["beta"]
+    T = 2 / delta
+    tf = float(traj.final[0])
+    t_start = float(traj.legs[0][0]) if traj.legs else tf
+    span = tf - t_start
+    total = span + traj.prior_periods
+    base = dict(periods=total, damping_time=T, rtol=rtol)
+    if traj.status != "ok":
+        return Classification("undecided", f"the run stopped early ({traj.status})", **base)
+    if tail is None:
+        tail = max(4, min(int(span // 3), 60))
+    last_ev = float(traj.events[-1][0]) if traj.events else t_start
+    # Imported here: simulation.py imports this module (Trajectory.classification).
+    from .simulation import CONTACT_PLUS, STUCK_PLUS
+
+    if traj.legs and traj.legs[-1][1] == STUCK_PLUS:
+        return Classification("silent", "stuck on +β after chattering (restitution r < 1, "
+                              "Sec. 4.1): the drive holds it there", **base)
+    if traj.permanent_contact:
+        return Classification("silent", "permanent contact at +β, proved by the energy bound "
+                              "on the homogeneous part (Sec. 3)", **base)
+    if (traj.params["kappa"] is not None and traj.legs and traj.legs[-1][1] == CONTACT_PLUS
+            and tf - last_ev >= min(tail, span / 2) and float(traj.final[1]) > beta):
+        return Classification("silent", f"in contact at +β without events for the last "
+                              f"{tf - last_ev:.4g} periods (Sec. 3)", **base)
+    # Strobe samples: the last tail + 2·m_max, plus a window one damping time back (or
+    # mid-run) for the trend; only these are evaluated unless the strobe is at hand.
+    k_hi = math.floor(tf + 1e-9)
+    k_lo = math.ceil(t_start - 1e-9)
+    need = tail + 2 * m_max + 1
+    if traj._strobe is not None:
+        st_all = traj._strobe
+        st = st_all[-need:]
+    else:
+        st_all = None
+        st = traj.strobe_at(list(range(max(k_lo, k_hi - need + 1), k_hi + 1)))
+    if len(st) < 3:
+        return Classification("transient", f"the run of {total:.4g} periods is too short to "
+                              "sample the strobe", **base)
+    scale_v = max(float(np.max(np.abs(st[:, 2]))), 1e-300)
+    res = _residuals(st, tail, m_max, scale_v, beta)
+    kinds = ("impact",) if traj.params["kappa"] is None else ("contact_entry",)
+
+    def counts(m):
+        """(n+, n-) per m periods over whole m-cycles of the tail, or None if not whole."""
+        k = min(max(tail, 2 * m), len(st) - m)
+        cycles = max(1, k // m)
+        t_hi = st[-1, 0]
+        t_lo = t_hi - cycles * m
+        npl = sum(1 for (te, kd, sd, _) in traj.events
+                  if kd in kinds and sd > 0 and t_lo <= float(te) < t_hi)
+        nmi = sum(1 for (te, kd, sd, _) in traj.events
+                  if kd in kinds and sd < 0 and t_lo <= float(te) < t_hi)
+        if npl % cycles or nmi % cycles:
+            return None
+        return npl // cycles, nmi // cycles
+
+    ok = np.nonzero(res <= rtol)[0]
+    if ok.size:
+        m = int(ok[0]) + 1
+        c = counts(m)
+        if c is None:
+            return Classification("other", f"the strobe repeats with period {m}, but the "
+                                  "boundary events per period do not", m=m,
+                                  residual=float(res[m - 1]), residuals=res, **base)
+        return Classification(f"P({m},{c[0]},{c[1]})",
+                              f"the strobe repeats with period {m} to {res[m - 1]:.1e} "
+                              f"(rtol {rtol:g}) over the last {min(max(tail, 2 * m), len(st) - m)}"
+                              " periods", m=m, n_plus=c[0], n_minus=c[1],
+                              residual=float(res[m - 1]), residuals=res, **base)
+    # Not settled: the closest candidate (the smallest m within 1.5× of the best; its
+    # multiples have larger residuals).
+    finite = np.isfinite(res)
+    if not finite.any():
+        return Classification("transient", f"the run of {total:.4g} periods is too short to "
+                              "compare strobe samples", **base)
+    best = float(np.min(res[finite]))
+    m = int(np.nonzero(res <= 1.5 * best)[0][0]) + 1
+    r_now = float(res[m - 1])
+    c = counts(m)
+    cand = f"P({m},{c[0]},{c[1]})" if c else f"period {m}"
+    # A residual of order 1 names nothing: the strobe is not near any period yet.
+    vague = r_now >= _VAGUE
+    # Trend: the same residual one damping time earlier, from an earlier chunk of the
+    # run or from this one.
+    rate = None
+    earlier = [(t, r) for (t, r) in traj.prior_residuals
+               if tf - t >= T and r is not None and len(r) >= m and np.isfinite(r[m - 1])]
+    if earlier:
+        t_e, r_e = earlier[-1]
+        r_e = float(r_e[m - 1])
+    else:
+        back = min(T, span / 2)
+        t_e = k_hi - math.floor(back)
+        if back >= 2 * m and t_e - need >= k_lo:
+            if st_all is not None:
+                j = int(np.searchsorted(st_all[:, 0], t_e, side="right"))
+                st_e = st_all[max(0, j - need):j]
+            else:
+                st_e = traj.strobe_at(list(range(t_e - need + 1, t_e + 1)))
+            r_e = float(_residuals(st_e, tail, m, scale_v, beta)[m - 1])
+        else:
+            r_e = None
+    if r_e is not None and np.isfinite(r_e) and r_e > 0 and r_now > 0 and tf - t_e > 0:
+        rate = math.log(r_e / r_now) / (tf - t_e)
+    shrinking = rate is not None and rate * max(tf - t_e, 0) >= math.log(_SHRINK)
+    # A trend counts only over at least a damping time, or when it is already clear
+    # (why: over less, a residual that decays like e^{−t/T} has not moved measurably).
+    long_enough = rate is not None and tf - t_e >= T
+    if not (shrinking or long_enough):
+        rate = None
+    if shrinking:
+        needed = math.log(r_now / rtol) / rate
+    else:
+        needed = math.log(r_now / rtol) * T  # at the generic rate 1/T
+    fields = dict(m=None if vague else m, n_plus=c[0] if c and not vague else None,
+                  n_minus=c[1] if c and not vague else None, residual=r_now, rate=rate,
+                  needed=needed, residuals=res, **base)
+    near = (f"no period ≤ {m_max} is close yet (best strobe residual {r_now:.1e} at "
+            f"period {m})" if vague else
+            f"closest to {cand}, strobe residual {r_now:.1e} > rtol {rtol:g}")
+    trend = (f", shrinking e-fold every {1 / rate:.3g} periods" if shrinking else
+             (f", not shrinking over the last {tf - t_e:.4g} periods" if long_enough else ""))
+    short = total < SETTLE_DAMPING_TIMES * T
+    if short or shrinking:
+        why = (f"only {total / T:.2g} damping times 2/δ = {T:.4g} periods" if short
+               else "the residual is still shrinking")
+        return Classification(
+            "transient",
+            f"not settled after {total:.4g} periods ({why}): {near}{trend}; about "
+            f"{needed:.2g} more periods needed", **fields)
+    return Classification(
+        "other",
+        f"not silent and no period ≤ {m_max} after {total:.4g} periods "
+        f"({total / T:.2g} damping times) and the residual {r_now:.1e} at period {m} is "
+        "not shrinking: quasi-periodic, chaotic or of longer period", **fields)
