@@ -460,6 +460,11 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
         # The +1 line (146) is explicit and δ-free: search past 4πδ too (module docstring).
         hi = 1.0 if event == "plus1" else 4 * math.pi * d * (1 - 1e-9)
         q0 = float(solve_free(g, lo, hi)[()])
+        if not math.isfinite(q0) and event != "plus1":
+            # A line that touches this δ only briefly (the ends of a grazing band) can
+            # fall between two scan points: search again as asymptotic_line does —
+            # short of the expansions' pole at ε₁ = 4π — on a finer grid.
+            q0 = float(solve_free(g, lo, 0.97 * 4 * math.pi * d, scan=512)[()])
     elif free == "beta":
         q0 = float(solve_free(g, 1e-12, 1.0)[()])
     else:
