@@ -468,7 +468,7 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
     elif free == "beta":
         q0 = float(solve_free(g, 1e-12, 1.0)[()])
     else:
-        q0 = float(solve_free(g, given["eps"] / (4 * math.pi) * (1 + 1e-9), 1.0)[()])
+        q0 = float(solve_free(g, given["eps"] / (0.97 * 4 * math.pi), 1.0)[()])  # short of the pole at ε₁ = 4π
     if not math.isfinite(q0):
         where = "0 < ε" if event == "plus1" else "0 < ε < 4πδ"
         raise GearRattleError(f"no {event} of {fam.label(m)} {phase}-phase near these parameters "
@@ -604,7 +604,9 @@ def asymptotic_line_by_eps(fam, m, phase, event, beta, epss, kappa=None):
     """δ on the asymptotic locus for each ε (β fixed); NaN where there is none with ε < 4πδ."""
     epss = np.asarray(epss, float)
     g = lambda d: asymptotic_condition(fam, m, phase, event, d, epss, beta, kappa)
-    return solve_free(g, epss / (4 * math.pi) * (1 + 1e-9), np.full_like(epss, 1.0))
+    # Stop short of ε₁ = 4π, where the expansions have poles (as asymptotic_line does):
+    # a sign change across a pole is not a line.
+    return solve_free(g, epss / (0.97 * 4 * math.pi), np.full_like(epss, 1.0))
 
 
 def _graze_by_eps(fam, family, m, phase, beta, kappa, exact, digits, progress):
