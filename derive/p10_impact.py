@@ -89,30 +89,41 @@ def coefficients(branch, name, order=ORDER):
     return [sp.simplify(branch.get(sp.Symbol(f"{name}_{k}"), 0)) for k in range(order + 1)]
 
 
-def minimum_displacement(branch, order=ORDER - 1):
-    """Eq. (69): the turning point t̂ = φ + m/2 + … of the freeplay leg and y(t̂) − β there.
+def turning_point(itinerary, leg, known_of, scaling, order):
+    """The minimum of y on a freeplay leg, t̂ = m/2 + … in the leg's local time, and
+    y(t̂) − y(entry) there, for m odd and even: eq. (69) and the grazing (70)-(71).
 
     The freeplay leg has exactly one turning point, a minimum (eq. 37: y'' > 0 wherever
-    y' = 0), so grazing of y = −β (eqs. 70-71) is y(t̂) = −β. cos(πm) = ±1 splits the
-    result by the parity of m; each parity is derived with m = 2j + p, j integer.
+    y' = 0), so the grazing of y = −β is y(t̂) = −β. cos(πm) = ±1 splits the result by
+    the parity of m; each parity is derived with m = 2j + p, j integer. ``known_of(mm)``
+    gives the orbit's unknowns as series with m = mm; ``scaling`` maps parameters to
+    monomials c·δⁿ. Returns {parity: (t̂ coefficients, Δy coefficients)}, δ⁰…δ^order.
     """
     out = {}
     j = sp.Symbol("j", integer=True, nonnegative=True)
     for parity, p in (("odd", 1), ("even", 0)):
         mm = 2 * j + p
-        phis = Series([c.subs(m, mm) for c in coefficients(branch, "phi")], 0, ORDER + 1)
-        vs = Series([c.subs(m, mm) for c in coefficients(branch, "v")], 0, ORDER + 1)
-        y_leg, v_leg = [_trig_reduce(sp.expand(e.subs(m, mm))) for e in ITINERARY.leg_state(0, tau)]
-        res = solve_orders([v_leg], [Ansatz(tau, 0, fixed={0: mm / 2})], {eps: eps1 * delta}, delta, order,
-                           known={phi: phis, v: vs})
+        known = known_of(mm)
+        y_leg, v_leg = [_trig_reduce(sp.expand(e.subs(m, mm))) for e in itinerary.leg_state(leg, tau)]
+        res = solve_orders([v_leg], [Ansatz(tau, 0, fixed={0: mm / 2})], scaling, delta, order, known=known)
         taus = Series([res[0].get(sp.Symbol(f"tau_{k}"), mm / 2 if k == 0 else 0) for k in range(order + 1)],
                       0, order + 1)
-        env = {delta: Series.var(), eps: Series([eps1], 1), phi: phis, v: vs, tau: taus}
+        env = {delta: Series.var(), **known, tau: taus}
+        for k, form in scaling.items():
+            c, n = form.as_coeff_exponent(delta)  # exact monomials: no precision lost
+            env[k] = Series([c], int(n))
         dy = expand(y_leg - beta, env, order + 3)
         back = {j: (m - p) / 2}
         out[parity] = ([sp.factor(taus.coeff(k).subs(back)) for k in range(order + 1)],
                        [sp.factor(dy.coeff(k).subs(back)) for k in range(order + 1)])
     return out
+
+
+def minimum_displacement(branch, order=ORDER - 1):
+    """Eq. (69) on the impacting orbit ``branch``: see :func:`turning_point`."""
+    def known_of(mm):
+        return {x: Series([c.subs(m, mm) for c in coefficients(branch, x.name)], 0, ORDER + 1) for x in (phi, v)}
+    return turning_point(ITINERARY, 0, known_of, {eps: eps1 * delta}, order)
 
 
 def build() -> Build:

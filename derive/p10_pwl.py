@@ -203,35 +203,20 @@ def kappa_split(c):
     return sp.factor(ser.coeff(u, 0)), sp.factor(ser.coeff(u, 1))
 
 
-tau = sp.Symbol("tau", real=True)  # local time along the freeplay leg
-
-
 def minimum_displacement(branch, s0, order=ORDER - 1):
-    """The turning point of the freeplay leg and the grazing line β(δ), as eq. (69)-(71)
-    for the impacting model: the leg from (φ + σ, β, −v_b) has one minimum (eq. 37), at
-    local time τ = m/2 + O(δ), and it grazes y = −β when y(τ) − β = −2β.
+    """The turning point of the freeplay leg and the grazing line β(δ), as (69)-(71) for the
+    impacting model (:func:`derive.p10_impact.turning_point`): the leg from (φ + σ, β, −v_b)
+    grazes y = −β when y(t̂) − β = −2β.
 
-    Returns {parity: (τ coefficients, β coefficients)}; m = 2j + p as in
-    derive/p10_impact.py. Section 6.2.1 states (citing [7]) that this is the impacting
-    condition to leading order; here it is derived, with its first κ correction.
+    Returns {parity: (t̂ coefficients, β coefficients)}. Section 6.2.1 states (citing [7])
+    that this is the impacting condition to leading order; here it is derived, with its
+    first κ correction.
     """
-    out = {}
-    j = sp.Symbol("j", integer=True, nonnegative=True)
-    for parity, p in (("odd", 1), ("even", 0)):
-        mm = 2 * j + p
-        known = {sym: Series([c.subs(m, mm) for c in coefficients(branch, name, s0)], 0, ORDER + 1)
-                 for sym, name in zip(UNKNOWNS, NAMES)}
-        y_leg, v_leg = [_trig_reduce(sp.expand(e.subs(m, mm))) for e in ITINERARY.leg_state(1, tau)]
-        (res,) = solve_orders([v_leg], [Ansatz(tau, 0, fixed={0: mm / 2})],
-                              {eps: eps1 * delta, kappa: kappa1 / delta**2}, delta, order, known=known)
-        taus = Series([res.get(sp.Symbol(f"tau_{k}"), mm / 2 if k == 0 else 0) for k in range(order + 1)],
-                      0, order + 1)
-        env = {delta: Series.var(), eps: Series([eps1], 1), kappa: Series([kappa1], -2), **known, tau: taus}
-        dy = expand(y_leg - beta, env, order + 3)
-        back = {j: (m - p) / 2}
-        out[parity] = ([sp.factor(taus.coeff(k).subs(back)) for k in range(order + 1)],
-                       [sp.factor(-dy.coeff(k).subs(back) / 2) for k in range(order + 1)])
-    return out
+    def known_of(mm):
+        return {sym: Series([c.subs(m, mm) for c in coefficients(branch, name, s0)], 0, ORDER + 1)
+                for sym, name in zip(UNKNOWNS, NAMES)}
+    tp = PI.turning_point(ITINERARY, 1, known_of, {eps: eps1 * delta, kappa: kappa1 / delta**2}, order)
+    return {parity: (taus, [sp.factor(-c / 2) for c in dy]) for parity, (taus, dy) in tp.items()}
 
 
 # -- exact roots (for the order claims) -----------------------------------------------------

@@ -79,10 +79,10 @@ def parity_residuals(p: int) -> tuple[sp.Expr, ...]:
     return tuple(_reduce(r, p) for r in ITINERARY.residuals)
 
 
-def _env(ans, scaling, top):
+def _env(ans, scaling, top, pad=2):
     env = {delta: Series.var()}
     for k, form in scaling.items():
-        env[k] = expand(form, {delta: Series.var()}, top + 2)
+        env[k] = expand(form, {delta: Series.var()}, top + pad)
     for a in ans:
         env[a.symbol] = a.series(top)
     return env

@@ -62,12 +62,10 @@ ORDER = 1  # the order the paper prints for the impacting (117)-(132): v to δ¹
 PHI0 = sp.Symbol("phi_0")
 
 
-def _reduce(e):
-    return e.replace(lambda x: isinstance(x, (sp.sin, sp.cos)), lambda x: x.func(sp.expand(x.args[0])))
-
-
+@lru_cache(maxsize=None)
 def _parity_residuals(p: int):
-    """(151) with m = 2j + p and trig arguments expanded (see derive/p11_impact.py)."""
+    """(151) with m = 2j + p and trig arguments expanded (see derive/p11_impact.py); cached:
+    the leading order, the expansion and the ε ~ δ² condition all start from them."""
     return tuple(PI._reduce(r, p) for r in ITINERARY.residuals)
 
 
@@ -93,12 +91,6 @@ def _ansatz(p: int, s0, phi0=None):
             Ansatz(v1, 1), Ansatz(v2, 1), Ansatz(v3, 1), Ansatz(v4, 1)]
 
 
-def _env(ans, scaling, top):
-    env = {delta: Series.var(), **{k: expand(f, {delta: Series.var()}, top + 4) for k, f in scaling.items()}}
-    env.update({a.symbol: a.series(top) for a in ans})
-    return env
-
-
 _VEL1 = sp.symbols("v1_1 v2_1 v3_1 v4_1")
 
 
@@ -106,7 +98,7 @@ def leading_order(p: int, s0):
     """The O(δ) equations of (151) and their roots (φ₀, v₁₁…v₄₁), as for the impacting model:
     linear in (v's, cos 2πφ₀, sin 2πφ₀), closed by cos² + sin² = 1."""
     C, S = PI.C, PI.S
-    ser = [expand(r, _env(_ansatz(p, s0), SCALING1, 4), 4) for r in _parity_residuals(p)]
+    ser = [expand(r, PI._env(_ansatz(p, s0), SCALING1, 4, pad=4), 4) for r in _parity_residuals(p)]
     eqs = [e for e in (PI._trig_to_CS(s.coeff(1), PHI0) for s in ser) if e != 0]
     out = []
     for sol in sp.solve(eqs + [C**2 + S**2 - 1], [C, S, *_VEL1], dict=True):
@@ -161,7 +153,7 @@ def eps2_consistency(s0):
     side are the consistency conditions for φ₀ (cf. derive/p11_impact.py)."""
     out = {}
     for parity, p in PI.PARITIES:
-        ser = [expand(r, _env(_ansatz(p, s0), SCALING2, 5), 5) for r in _parity_residuals(p)]
+        ser = [expand(r, PI._env(_ansatz(p, s0), SCALING2, 5, pad=4), 5) for r in _parity_residuals(p)]
         (lead,) = sp.solve([s.coeff(1) for s in ser], _VEL1, dict=True)
         eqs2 = [PI._trig_to_CS(s.coeff(2).subs(lead), PHI0) for s in ser]
         targets = sp.symbols("phi_1 psi_1 sigma1_2 sigma2_2 v1_2 v2_2 v3_2 v4_2")
@@ -191,7 +183,7 @@ def build() -> Build:
     R = ITINERARY.residuals
     X = list(UNKNOWNS)
     # Freeplay residuals cancel at O(1) like (116); contact ones do not (cf. p10_pwl).
-    R_emit = [cancellation_free(_reduce(r), {delta}) if ITINERARY.legs[i // 2].regime == "freeplay" else r
+    R_emit = [cancellation_free(PI._reduce(r), {delta}) if ITINERARY.legs[i // 2].regime == "freeplay" else r
               for i, r in enumerate(R)]
     mod.add("residuals", X + PARAMS, R_emit,
             "Gluing residuals (151), leg by leg: position and velocity at the end of each leg minus the "

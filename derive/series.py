@@ -353,22 +353,18 @@ def _radicals_as_symbols(eqs: list[sp.Expr]):
     functions of (π, r, …) and row reduction is polynomial arithmetic. Returns the
     renamed equations and the map back.
     """
-    roots: dict[sp.Expr, set[int]] = {}
-    for e in eqs:
-        for a in e.atoms(sp.Pow):
-            if a.exp.is_Rational and not a.exp.is_Integer:
-                roots.setdefault(a.base, set()).add(int(a.exp.q))
+    pows = {a for e in eqs for a in e.atoms(sp.Pow) if a.exp.is_Rational and not a.exp.is_Integer}
+    roots: dict[sp.Expr, list[sp.Pow]] = {}
+    for a in pows:
+        roots.setdefault(a.base, []).append(a)
     fwd, back = {}, {}
-    for i, (b, qs) in enumerate(sorted(roots.items(), key=lambda kv: sp.default_sort_key(kv[0]))):
-        q = int(sp.ilcm(*qs)) if len(qs) > 1 else next(iter(qs))
+    for i, (b, ps) in enumerate(sorted(roots.items(), key=lambda kv: sp.default_sort_key(kv[0]))):
+        q = math.lcm(*(int(a.exp.q) for a in ps))
         r = sp.Symbol(f"_root{i}", positive=True)
         back[r] = b ** sp.Rational(1, q)
         if b.is_Symbol:
-            fwd[b] = r**q
-        for e in eqs:
-            for a in e.atoms(sp.Pow):
-                if a.base == b and a.exp.is_Rational and not a.exp.is_Integer:
-                    fwd[a] = r ** int(a.exp * q)
+            fwd[b] = r**q  # κ₁ = r^q: every κ₁^(k/q) is a power of r
+        fwd.update({a: r ** int(a.exp * q) for a in ps})
     if not fwd:
         return eqs, {}
     return [e.xreplace(fwd) for e in eqs], back
