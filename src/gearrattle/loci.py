@@ -68,6 +68,12 @@ def _call(fn, **avail):
     return fn(*[avail[a] for a in inspect.signature(fn).parameters])
 
 
+def _roots(fn, avail) -> tuple:
+    """Every root ε₁ a generated multiplier-line function returns (one or a tuple)."""
+    r = _call(fn, **avail)
+    return r if isinstance(r, tuple) else (r,)
+
+
 def asymptotic_condition(fam, m, phase, event, delta, eps, beta, kappa=None):
     """g(δ, ε, β) whose zero is the asymptotic locus (vectorised over numpy arrays)."""
     try:
@@ -104,8 +110,7 @@ def _asymptotic_condition(fam, m, phase, event, delta, eps, beta, kappa=None):
         fn = getattr(mod, f"pd_eps1_{phase}_{parity}", None)
         if fn is None:
             raise GearRattleError(f"no asymptotic period-doubling line for {fam.family} ({fam.model}) yet")
-        roots = _call(fn, **avail)
-        roots = roots if isinstance(roots, tuple) else (roots,)
+        roots = _roots(fn, avail)
         # The product over the leading-order roots (eqs. 142-145) vanishes on each −1 line.
         return np.prod([eps / delta - r for r in roots], axis=0)
     if event == "plus1":
@@ -114,8 +119,7 @@ def _asymptotic_condition(fam, m, phase, event, delta, eps, beta, kappa=None):
         fn = getattr(mod, f"fold_eps1_{phase}_{parity}", None)
         if fn is None:
             raise GearRattleError(f"no asymptotic +1 line for {fam.family} ({fam.model}) yet")
-        roots = _call(fn, **avail)
-        roots = roots if isinstance(roots, tuple) else (roots,)
+        roots = _roots(fn, avail)
         # (147)-(149) also give ε = 0 and ε = ±4πδ (the edges of the regime, where the
         # expansions are singular) and ε < 0: only roots strictly inside 0 < ε count.
         b1 = np.asarray(beta / delta, float)
