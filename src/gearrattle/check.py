@@ -15,6 +15,7 @@ import mpmath
 import numpy as np
 
 from . import families
+from .errors import GearRattleError
 from .orbits import NoOrbit, solve_exact
 from .params import Params, positive, whole
 
@@ -38,7 +39,6 @@ def check(family="P10", m=1, phase="out", *, eps1=2.0, beta1=12.0, kappa1=None, 
     With ``eps2`` the fold scaling ε = ε₂δ², β = β₁δ of eq. (137) is used instead of
     ε = ε₁δ (P(m,1,1) only: its leading-order orbit there has φ₀ from eq. 138).
     """
-    from .errors import GearRattleError
     m = whole("m", m, 1, 64)
     beta1 = positive("beta1", beta1)
     eps1 = positive("eps1", eps1) if eps2 is None else None
