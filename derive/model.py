@@ -252,7 +252,16 @@ def errata(tc, rc, em, em_inf):
     pt = {delta: sp.Rational(1, 1000), eps: sp.Rational(2, 1000), beta: sp.Rational(3, 1000),
           kappa: 10**6, t: sp.Rational(3, 10)}
     yy = -2 * beta
+    # (10)-(11): the eccentricity enters y = Θ + e(τ) twice differentiated; the paper's
+    # ε in (14) is therefore 4π² times the eccentricity of (2)-(3) (and of the opposite
+    # sign, a shift of t by 1/2), which is what a conversion from a drawing must use.
+    e_tau = eps * sp.cos(2 * pi * P.Omega * P.tau)
     rows = [
+        compare("(11)", P.eq11_forcing, sp.diff(e_tau, P.tau, 2),
+                {**pt, P.Omega: 30, P.tau: sp.Rational(1, 70)}, verdict="typo: factor −4π²",
+                note="ë of e(τ) = ε cos 2πΩτ (eq. 2) is −4π²Ω²ε cos 2πΩτ; so eq. (14)'s forcing amplitude is "
+                     "4π² times the eccentricity of eq. (3) (the sign is a half-period shift of t); "
+                     "gearrattle design converts with the derived factor (--paper-forcing: the printed one)"),
         compare("(17)", P.eq17_restoring(yy), backlash(yy, "contact_minus"), pt,
                 verdict="typo: sign",
                 note="printed restoring term −2κ(y+β) repels from y = −β; eq. (1) gives 2B = +2κ(y+β), "

@@ -14,6 +14,11 @@ from .model import beta, delta, eps, kappa, m, pi, t
 phi, v = sp.symbols("phi v", real=True)
 cos, sin, sqrt, exp, atan, asin = sp.cos, sp.sin, sp.sqrt, sp.exp, sp.atan, sp.asin
 
+#: (11) as printed: the eccentricity forcing of (10), ë ≈ Ω²ε cos(2πΩτ), for the
+#: eccentricity e(τ) = ε cos(2πΩτ) of (2) and (6); Ω, τ as in section 2.
+Omega, tau = sp.symbols("Omega tau", positive=True)
+eq11_forcing = Omega**2 * eps * cos(2 * pi * Omega * tau)
+
 #: (17) as printed: y'' + δy' − 2κ(y + β) = 4πδ + ε cos 2πt  (restoring term, y < −β).
 eq17_restoring = lambda y: -2 * kappa * (y + beta)
 

@@ -2,5 +2,5 @@
 """Numeric code emitted by derive/ from eq. (14) of the paper."""
 
 SYMPY_VERSION = '1.14.0'
-SOURCE_HASH = '919c11f0fca393f5'
+SOURCE_HASH = 'f1ad2a10009afbe9'
 MODULES = ('model', 'p10_impact', 'p10_pwl', 'p11_impact', 'p11_pwl')
