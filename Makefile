@@ -10,9 +10,17 @@ export MPLBACKEND := Agg
 
 all: test
 
-$(STAMP): pyproject.toml
+# Two set-ups: running needs the runtime's own dependencies only (numpy, mpmath, …);
+# deriving, testing and benchmarking add sympy, pytest, hypothesis and scipy.
+RUNSTAMP := $(VENV)/.installed-run
+
+$(RUNSTAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
+	$(BIN)/python -m pip install -q -e .
+	touch $(RUNSTAMP)
+
+$(STAMP): pyproject.toml $(RUNSTAMP)
 	$(BIN)/python -m pip install -q -e '.[derive,test,bench]'
 	touch $(STAMP)
 
@@ -33,10 +41,10 @@ bench: $(STAMP)
 	$(BIN)/python -m bench
 
 ## run: the main job on the paper's Fig. 17 parameters
-run: $(STAMP)
+run: $(RUNSTAMP)
 	$(BIN)/gearrattle orbits
 
-figures: $(STAMP)
+figures: $(RUNSTAMP)
 	$(BIN)/gearrattle figure all --out figures
 
 clean:

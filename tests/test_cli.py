@@ -15,29 +15,38 @@ def test_default_run_is_fig17_orbits():
     r = run()
     assert r.returncode == 0, r.stderr
     assert "δ = 5e-05, ε = 0.0001, β = 0.0006" in r.stdout
-    assert "P(3,1,0)" in r.stdout and "P(4,1,0)" not in r.stdout
+    listed, _, refused = r.stdout.partition("refused: not orbits of their type")
+    assert "P(3,1,0)" in listed and "P(4,1,0)" not in listed
+    # (71): β > m²πδ/4 + ε/4π² fails for m = 4, so the root exists but its flight crosses −β.
+    assert "P(4,1,0)   out-phase  itinerary broken" in refused
 
 
 def test_orbits_json_schema():
     r = run("orbits", "--json")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
-    assert set(d) == {"params", "silent", "orbits", "warnings"}
+    assert set(d) == {"command", "params", "model", "warnings", "silent", "digits", "orbits", "refused"}
+    assert d["command"] == "orbits" and d["model"] == "impact" and d["params"]["kappa"] is None
     assert d["warnings"] == []  # Fig. 17 parameters are inside the asymptotic regime
     o = d["orbits"][0]
-    for key in ("type", "m", "phase", "model", "phi", "v", "multipliers", "stable", "method", "verified"):
+    for key in ("type", "period", "phase", "model", "events", "multipliers", "stable", "verified", "margin",
+                "unknowns"):
         assert key in o
-    assert o["method"] == "asymptotic" and o["verified"] is True
+    assert set(o["unknowns"]) == {"phi", "v"} and o["verified"] is True
+    assert set(o["asymptotic"]) == {"phi", "v"}  # the δ-expansion alongside the exact root
     r2 = run("orbits", "--json")
     assert r2.stdout == r.stdout  # deterministic
 
 
 def test_exact_orbits_and_locate_json():
     r = run("orbits", "--exact", "--digits", "40", "--json", "--m-max", "2")
-    assert r.returncode == 0 and all(o["method"] == "exact" for o in json.loads(r.stdout)["orbits"])
+    assert r.returncode == 0
+    for o in json.loads(r.stdout)["orbits"]:  # > 17 digits: decimal strings with 40 digits
+        assert o["digits"] == 40 and all(isinstance(v, str) for v in o["unknowns"].values())
     r = run("locate", "--m", "2", "--event", "fold", "--delta", "5e-5", "--beta", "6e-4", "--json")
     d = json.loads(r.stdout)
-    assert "eps" in d and d["eps"] == pytest.approx(2 * 3.141592653589793**2 * 4 * 25e-10 / 3, rel=1e-6)
+    assert d["free"] == "eps" and d["params"]["eps"] == d["value"]
+    assert d["value"] == pytest.approx(2 * 3.141592653589793**2 * 4 * 25e-10 / 3, rel=1e-6)
 
 
 @pytest.mark.parametrize("args,needle", [
@@ -54,8 +63,8 @@ def test_exact_orbits_and_locate_json():
     (["locate", "--event", "pd", "--delta", "1e-3", "--beta", "1e-2"], "no period doubling while ε < 4πδ"),
     (["loci", "--m", "-2"], "--m must be a whole number"),
     (["check", "--deltas", "1e-3", "2e-3"], "at least 3 values"),
-    (["design", "--inertia", "1", "--damping", "1", "--stiffness", "1", "--radius", "1", "--speed", "1",
-      "--ecc-x", "0", "--ecc-y", "0", "--backlash", "1"], "effective eccentricity"),
+    (["design", "--inertia", "1", "--damping", "1", "--mesh-stiffness", "1", "--pitch-radius-mm", "1",
+      "--rpm", "60", "--ecc-x-um", "0", "--ecc-y-um", "0", "--backlash-mm", "1"], "effective eccentricity"),
     (["nonsense"], "invalid choice"),
 ])
 def test_bad_input_exits_2_without_traceback(args, needle):

@@ -100,10 +100,10 @@ def test_followed_orbit_has_no_plus1_near_the_line():
 
 def test_plus1_inside_the_regime_is_rejected():
     """β₁ = 0.3 < (π² − 4)/4π: ε* < 4πδ, but v₂ < 0 there (133): no true orbit."""
-    with pytest.raises(GearRattleError, match=r"rejected.*v2 = -.*\(146\)"):
+    with pytest.raises(GearRattleError, match=r"rejected.*arrival at y = −β moving up.*\(146\)"):
         loci.locate("P11", 1, "in", "plus1", delta=1e-4, beta=3e-5)
     r = loci.locate("P11", 1, "in", "plus1", delta=1e-4, beta=3e-5, reject=False)
-    assert r["in_regime"] and not r["verified"] and r["reason"] == "impact velocity v2 ≤ 0"
+    assert r["in_regime"] and not r["verified"] and r["reason"] == "arrival at y = −β moving up"
 
 
 @pytest.mark.parametrize("m,phase,kw,needle", [
@@ -121,14 +121,14 @@ def test_plus1_without_a_line(m, phase, kw, needle):
 @pytest.mark.parametrize("m", [1, 3])
 def test_out_of_phase_odd_pd_plus_root_is_rejected(m):
     """(144) '+': ε₁ > 0 needs β₁ < m²π/4, where (135) gives v₂ < 0."""
-    with pytest.raises(GearRattleError, match=r"pd point eps = .* rejected.*v2 = -"):
+    with pytest.raises(GearRattleError, match=r"pd point eps = .* rejected.*arrival at y = −β moving up"):
         loci.locate("P11", m, "out", "pd", delta=1e-3, beta=4e-4 * m * m)
     beta = 6e-4
     lines = loci.loci("P11", m, beta, exact=True, events=("pd",),
                       deltas=np.geomspace(beta / (m * m), 6 * beta / (m * m), 8))
     ex = next(ln for ln in lines if ln["phase"] == "out" and ln["method"] == "exact")
     assert ex["tried"] > 0 and ex["rejected"] == ex["tried"] and ex["verified"] == 0
-    assert ex["rejected_by"] == {"impact velocity v2 ≤ 0": ex["tried"]}
+    assert ex["rejected_by"] == {"arrival at y = −β moving up": ex["tried"]}
     assert not np.isfinite(np.array(ex["eps"], float)).any()
 
 

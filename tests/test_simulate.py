@@ -287,8 +287,8 @@ def test_precision_is_local_to_the_run(fig17_impact):
 
 
 def test_cli_simulate_json_shape_and_progress_on_stderr():
-    """`gearrattle simulate --json`: the earlier fields unchanged in shape, new ones added;
-    progress of a long run goes to stderr only; --help explains the verdicts."""
+    """`gearrattle simulate --json`: the common schema (docs/json.md) — named final state,
+    events_total a count; progress of a long run goes to stderr only; --help explains the verdicts."""
     import json
     import subprocess
     import sys
@@ -300,11 +300,12 @@ def test_cli_simulate_json_shape_and_progress_on_stderr():
     r = cli("--periods", "4500", "--json")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
-    old = {"model": str, "params": dict, "attractor": str, "status": str, "final": list,
-           "events": int, "event_counts": dict}
-    for key, typ in old.items():
+    shape = {"command": str, "model": str, "params": dict, "warnings": list, "attractor": str, "status": str,
+             "final": dict, "events_total": int, "event_counts": dict}
+    for key, typ in shape.items():
         assert isinstance(d[key], typ), key
-    assert d["attractor"] == "transient" and d["events"] == 3150
+    assert d["command"] == "simulate" and d["model"] == "pwl" and set(d["final"]) == {"t", "y", "dy"}
+    assert d["attractor"] == "transient" and d["events_total"] == 3150
     assert {"attractor_reason", "classification", "periods"} <= set(d)
     assert d["classification"]["m"] == 20 and d["periods"] == 4500
     assert "simulate: 4500/4500 periods" in r.stderr

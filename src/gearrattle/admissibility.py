@@ -230,12 +230,21 @@ def check_itinerary(fam, x: dict, m: int, params, *, digits: int = 30, grazing: 
     """
     with mpmath.workdps(digits + 10):
         x = {u: mpmath.mpf(v) for u, v in x.items()}
+        return check_legs(_legs(fam, x, m, params), params, digits=digits, grazing=grazing)
+
+
+def check_legs(raw, params, *, digits: int = 30, grazing: bool = False) -> Admissibility:
+    """:func:`check_itinerary` for any itinerary: ``raw`` is the cyclic list of legs
+    (regime, entry time, entry y, entry y', duration), each entered on a wall (y = ±β),
+    leg i ending where leg i + 1 starts (the last where the first does, one period on);
+    regimes "freeplay", "contact_plus", "contact_minus"."""
+    with mpmath.workdps(digits + 10):
+        raw = [(reg, *(mpmath.mpf(v) for v in vals)) for reg, *vals in raw]
         k = None if params.kappa is None else mpmath.mpf(params.kappa)
         p = (mpmath.mpf(params.delta), mpmath.mpf(params.eps), mpmath.mpf(params.beta), k)
         beta = p[2]
         tol = beta * mpmath.mpf(10) ** (-(digits // 2))
         t_tol = mpmath.mpf(10) ** (-(digits // 4))
-        raw = _legs(fam, x, m, params)
         n = len(raw)
         legs, measures = [], []
         for i, (reg, t0, y0, v0, dur) in enumerate(raw):

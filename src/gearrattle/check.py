@@ -65,7 +65,8 @@ def check(family="P10", m=1, phase="out", *, eps1=2.0, beta1=12.0, kappa1=None, 
             try:
                 x = solve_exact(fam, m, phase, p, seed=seed, digits=digits)
             except NoOrbit as exc:
-                raise GearRattleError(f"no exact {fam.label(m)} {phase}-phase orbit at δ = {d:g}: {exc}") from None
+                raise GearRattleError(f"no exact {fam.label(m)} {phase}-phase orbit at δ = {d:g}: {exc} "
+                                      "(the expansions hold for small δ: try smaller deltas)") from None
             exact.append({u: float(v) for u, v in x.items()})
             for u in fam.unknowns:
                 partial = mpmath.mpf(0)

@@ -4,8 +4,12 @@
 
 δ: damping, ε: eccentricity forcing, β: half the backlash, κ: mesh stiffness (omit
 --kappa for the impacting model, κ → ∞ with restitution 1). Every command takes
---json for scripts. Defaults are the paper's Fig. 17 parameters
-(δ = 5e-5, ε = 1e-4, β = 6e-4, κ = 1e8 where a stiffness is wanted).
+--json for scripts (one schema for all: docs/json.md). Defaults are the paper's Fig. 17
+parameters (δ = 5e-5, ε = 1e-4, β = 6e-4, κ = 1e8 where a stiffness is wanted).
+All quantities are non-dimensional (eq. 13): t in forcing periods, y the relative
+rotation with walls at ±β, speeds dy/dt. `orbits` defaults to the impacting model,
+`simulate` to the PWL model (κ = 1e8). `gearrattle orbits --help` explains its output
+(φ, ψ, v, multipliers, in/out-of-phase, stable, the itinerary note).
 """
 
 from __future__ import annotations
@@ -16,31 +20,18 @@ import math
 import sys
 import textwrap
 
+# One set of validated parsers for every command (cli_args.py): each names the option
+# and its valid range; cli_args.Parser reads '-1e-4' as a value and errors in one line.
+from .cli_args import Parser as _Parser
+from .cli_args import number as _number
+from .cli_args import whole as _whole
+from .cli_args import HUGE
 from .params import FIG17  # the paper's Fig. 17 parameters: the defaults
 
 
-def _number(name, lo=0.0, strict=True):
-    def parse(text):
-        try:
-            x = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number > {lo:g} (got {text!r})") from None
-        if not math.isfinite(x) or (x <= lo if strict else x < lo):
-            raise argparse.ArgumentTypeError(f"{name} must be a finite number {'>' if strict else '≥'} {lo:g} (got {text!r})")
-        return x
-    return parse
-
-
-def _whole(name, lo, hi):
-    def parse(text):
-        try:
-            n = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a whole number in [{lo}, {hi}] (got {text!r})") from None
-        if not lo <= n <= hi:
-            raise argparse.ArgumentTypeError(f"{name} must be a whole number in [{lo}, {hi}] (got {text!r})")
-        return n
-    return parse
+def _param(name):
+    """A model parameter (δ, ε, β, κ or a scaled one): > 0, and ≤ 1e100 where float64 still holds."""
+    return _number(name, hi=HUGE)
 
 
 def _family(text):
@@ -51,16 +42,45 @@ def _family(text):
 
 
 def _params_args(p, kappa_default=None, need_beta=True):
-    p.add_argument("--delta", type=_number("--delta"), default=FIG17["delta"], help="damping δ > 0 (default 5e-5)")
-    p.add_argument("--eps", type=_number("--eps"), default=FIG17["eps"], help="forcing ε > 0 (default 1e-4)")
+    p.add_argument("--delta", type=_param("--delta"), default=FIG17["delta"], help="damping δ > 0 (default 5e-5)")
+    p.add_argument("--eps", type=_param("--eps"), default=FIG17["eps"], help="forcing ε > 0 (default 1e-4)")
     if need_beta:
-        p.add_argument("--beta", type=_number("--beta"), default=FIG17["beta"], help="half-backlash β > 0 (default 6e-4)")
-    p.add_argument("--kappa", type=_number("--kappa"), default=kappa_default,
+        p.add_argument("--beta", type=_param("--beta"), default=FIG17["beta"], help="half-backlash β > 0 (default 6e-4)")
+    p.add_argument("--kappa", type=_param("--kappa"), default=kappa_default,
                    help="contact stiffness κ > 0: PWL model; omit for the impacting model")
 
 
 def _json_out(obj):
-    print(json.dumps(obj, indent=2, ensure_ascii=False, allow_nan=True))
+    print(json.dumps(_finite(obj), indent=2, ensure_ascii=False, allow_nan=False))
+
+
+def _finite(obj):
+    """NaN and ±inf become null: the output is standard JSON (docs/json.md)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    return obj
+
+
+def _envelope(command, params=None, **fields):
+    """Every command's JSON (docs/json.md): command, params, model, warnings, then ``fields``.
+    ``params`` is a Params (its regime warnings are included), a dict or None; Orbit objects
+    anywhere in ``fields`` are written as orbit objects. See schema.envelope."""
+    from .schema import envelope
+    return envelope(command, params, **fields)
+
+
+def _progress(a, total=None, desc=None):
+    """One tqdm bar on stderr for a long job: shown when stderr is a terminal (after 1 s) or
+    with --progress, never with --json on a terminal-less stderr, never on stdout."""
+    from tqdm import tqdm
+    asked = bool(getattr(a, "progress", False))
+    show = asked or sys.stderr.isatty()
+    return tqdm(total=total, desc=desc, file=sys.stderr, disable=not show, delay=0 if asked else 1.0,
+                leave=False, dynamic_ncols=True)
 
 
 def _warn(params):
@@ -80,7 +100,8 @@ def cmd_silent(a):
     p = Params(a.delta, a.eps, FIG17["beta"], a.kappa)
     s = silent(p)
     if a.json:
-        _json_out({"params": {"delta": p.delta, "eps": p.eps, "kappa": p.kappa}, "silent": s})
+        _json_out(_envelope("silent", {"delta": p.delta, "eps": p.eps, "beta": None, "kappa": p.kappa},
+                            warnings=[w for w in p.regime_warnings() if not w.startswith("beta")], silent=s))
     else:
         verdict = "exists" if s["exists"] else "does NOT exist"
         print(f"permanent-contact (silent) solution {verdict}: ε = {p.eps:.6g} {'<' if s['exists'] else '≥'} "
@@ -92,29 +113,52 @@ def cmd_orbits(a):
     from .orbits import orbits, silent
     from .params import Params
     p = Params(a.delta, a.eps, a.beta, a.kappa)
-    _warn(p)
-    found = orbits(p, a.m_max, exact=a.exact, digits=a.digits, family=a.family)
+    if not a.json:
+        _warn(p)  # with --json they are the envelope's "warnings"
+    # Exact by default: every listed orbit is an exact root (it is solved for the check
+    # anyway); --digits N solves at N digits and prints N significant digits.
+    shown = a.digits if a.digits is not None else 10
+    solve = a.digits if a.digits is not None else 30
+    refused = []
+    with _progress(a, desc="orbits") as bar:
+        found = orbits(p, a.m_max, exact=True, digits=solve, family=a.family, refused=refused,
+                       progress=lambda done, total: (setattr(bar, "total", total), bar.update(done - bar.n)))
     s = silent(p)
     if a.json:
-        _json_out({"params": {"delta": p.delta, "eps": p.eps, "beta": p.beta, "kappa": p.kappa},
-                   "silent": {"exists": s["exists"], "eps_max": s["eps_max"]},
-                   "orbits": [o.as_json() for o in found], "warnings": p.regime_warnings()})
+        _json_out(_envelope("orbits", p, silent=s, digits=solve,
+                            orbits=[o.as_json(p, digits=a.digits) for o in found], refused=refused))
         return 0
-    model = "impacting model (κ → ∞)" if p.kappa is None else f"PWL contact model, κ = {p.kappa:g}"
-    print(f"δ = {p.delta:g}, ε = {p.eps:g}, β = {p.beta:g}; {model}")
+    from .schema import fmt
+    model = "impacting model (κ → ∞; the default of orbits)" if p.kappa is None else f"PWL contact model, κ = {p.kappa:g}"
+    print(f"δ = {p.delta:g}, ε = {p.eps:g}, β = {p.beta:g}; {model}; non-dimensional (eq. 13)")
     print(f"silent solution: {'exists' if s['exists'] else 'does not exist'} (ε_max = {s['eps_max']:.6g})")
     if not found:
         print(f"no rattling orbits P(m,1,0) or P(m,1,1) with m ≤ {a.m_max} here")
+        _print_refused(refused)
         return 0
     n_stable = sum(o.stable for o in found)
-    methods = sorted({o.method for o in found})
-    print(f"{len(found)} rattling orbits ({n_stable} stable); method: {', '.join(methods)}"
-          + ("" if a.exact else "; every orbit verified by an exact solve and an itinerary check"))
+    print(f"{len(found)} rattling orbits ({n_stable} stable): exact roots of the gluing equations "
+          f"(solved to {solve} digits, {shown} shown), each verified by an itinerary check")
     for o in found:
-        vals = "  ".join(f"{k} = {v:.10g}" for k, v in o.values.items())
+        x = o.unknowns()
+        asym = o.asymptotic(p)
+        vals = "  ".join(f"{k} = {fmt(v, shown)}" for k, v in x.items())
         print(f"  {o.type:10s} {o.phase + '-phase':10s} {'stable  ' if o.stable else 'unstable'}  {vals}")
+        if asym:
+            diff = "  ".join(f"{k} {float(x[k]) - asym[k]:+.2e}" for k in x if k in asym)
+            print(f"  {'':10s} δ-expansion: " + "  ".join(f"{k} = {asym[k]:.10g}" for k in x if k in asym)
+                  + f";  exact − expansion: {diff}")
         print(f"  {'':10s} multipliers {_fmt_mult(o.multipliers)};  {o.check}")
+    _print_refused(refused)
     return 0
+
+
+def _print_refused(refused):
+    """The roots the exact itinerary check refused: the conditions are only necessary (5.2)."""
+    if refused:
+        print(f"{len(refused)} root(s) of the gluing equations refused: not orbits of their type")
+        for r in refused:
+            print(f"  {r['type']:10s} {r['phase'] + '-phase':10s} {r['message']}")
 
 
 def cmd_locate(a):
@@ -122,7 +166,7 @@ def cmd_locate(a):
     r = locate(a.family, a.m, a.phase, a.event, delta=a.delta, eps=a.eps, beta=a.beta, kappa=a.kappa,
                digits=a.digits)
     if a.json:
-        _json_out(r)
+        _json_out(_locate_json(r, a.kappa))
         return 0
     free = next(k for k in ("delta", "eps", "beta") if k in r and k not in r["given"])
     given = ", ".join(f"{k} = {v:g}" for k, v in r["given"].items())
@@ -141,26 +185,55 @@ def cmd_locate(a):
     return 0
 
 
+def _locate_json(r, kappa):
+    """locate's result in the common vocabulary: the solved (δ, ε, β) under params, the
+    free parameter's name and value, the orbit there as an orbit object."""
+    from . import families
+    from types import SimpleNamespace
+
+    from .orbits import Orbit
+    from .params import Params
+    free = next(k for k in ("delta", "eps", "beta") if k in r and k not in r["given"])
+    solved = {**{k: v for k, v in r["given"].items() if k != "kappa"}, free: r[free]}
+    p = Params(solved["delta"], solved["eps"], solved["beta"], kappa)
+    fam = families.get(r["family"], r["model"])
+    x = {u: r["orbit"][u] for u in fam.unknowns}
+    lam = r["multipliers"]  # from the exact root (loci.locate)
+    orb = Orbit(fam.family, fam.model, r["m"], r["phase"], x, lam, max(abs(z) for z in lam) < 1,
+                "exact", bool(r["verified"]), r["check"], x, SimpleNamespace(margin=r["margin"]))
+    skip = {"delta", "eps", "beta", "given", "orbit", "m", "model", "asymptotic", "multipliers", "margin"}
+    extra = {k: v for k, v in r.items() if k not in skip}
+    extra.update({k: v for k, v in r["orbit"].items() if k not in fam.unknowns})  # e.g. t_hat
+    return _envelope("locate", p, **{**extra, "free": free, "value": r[free], "period": r["m"],
+                                     "asymptotic": r.get("asymptotic"), "orbit": orb.as_json(p)})
+
+
 def _counts(by):
     return ", ".join(f"{k}: {n}" for k, n in sorted(by.items(), key=lambda kv: -kv[1]))
 
 
 def cmd_loci(a):
     from .loci import EVENTS, LINE_EVENTS, loci
-    progress = (lambda msg: print(msg, file=sys.stderr)) if a.exact and not a.json else None
     # P(m,1,0) has no +1 line of its own: its multiplier +1 is the fold line (eq. 78).
     events = EVENTS if a.family == "P11" else LINE_EVENTS
-    lines = loci(a.family, a.m, a.beta, kappa=a.kappa, exact=a.exact, events=events, progress=progress)
+    with _progress(a, desc="loci --exact") as bar:
+        def progress(msg):  # "loci: exact <event> <phase> i/n": one tick per exact point
+            bar.set_postfix_str(" ".join(msg.split()[2:4]), refresh=False)
+            bar.update(1)
+        lines = loci(a.family, a.m, a.beta, kappa=a.kappa, exact=a.exact, events=events,
+                     progress=progress if a.exact else None)
+    model = "impact" if a.kappa is None else "pwl"
     if a.json:
-        _json_out({"family": a.family, "m": a.m, "beta": a.beta, "kappa": a.kappa, "plane": "(eps, 4*pi*delta - eps)",
-                   "lines": lines})
+        _json_out(_envelope("loci", {"delta": None, "eps": None, "beta": a.beta, "kappa": a.kappa},
+                            family=a.family, period=a.m, plane="(eps, 4*pi*delta - eps)", lines=lines))
         return 0
     if a.csv:
-        print("event,phase,method,delta,eps,x_eps,y_4pidelta_minus_eps")
+        print("family,m,model,beta,kappa,event,phase,method,delta,eps,y_4pidelta_minus_eps")
+        head = f"{a.family},{a.m},{model},{a.beta:.12g},{'' if a.kappa is None else f'{a.kappa:.12g}'}"
         for ln in lines:
-            for d, e, x, y in zip(ln.get("delta", []), ln.get("eps", []), ln.get("x", []), ln.get("y", [])):
-                if math.isfinite(e):
-                    print(f"{ln['event']},{ln['phase']},{ln['method']},{d:.12g},{e:.12g},{x:.12g},{y:.12g}")
+            for d, e, y in zip(ln.get("delta", []), ln.get("eps", []), ln.get("y", [])):
+                if math.isfinite(e) and math.isfinite(d):
+                    print(f"{head},{ln['event']},{ln['phase']},{ln['method']},{d:.12g},{e:.12g},{y:.12g}")
         return 0
     for ln in lines:
         if not ln.get("points", True) and "note" in ln:
@@ -188,7 +261,7 @@ def cmd_check(a):
     r = check(a.family, a.m, a.phase, eps1=a.eps1, beta1=a.beta1, kappa1=a.kappa1, eps2=a.eps2, deltas=deltas,
               digits=a.digits)
     if a.json:
-        _json_out(r)
+        _json_out(_envelope("check", None, model=r["model"], **{k: v for k, v in r.items() if k != "model"}))
         return 0
     scale = f"ε = {a.eps1:g}δ" if a.eps2 is None else f"ε = {a.eps2:g}δ² (fold scaling, eq. 137)"
     print(f"{r['type']} {r['phase']}-phase, {r['model']} model: {scale}, β = {a.beta1:g}δ"
@@ -201,94 +274,154 @@ def cmd_check(a):
     return 0
 
 
-def cmd_design(a):
-    from .orbits import orbits, silent
-    from .params import Params, from_physical
-    nd = from_physical(inertia=a.inertia, damping=a.damping, stiffness=a.stiffness, radius=a.radius,
-                       speed=a.speed, ecc_x=a.ecc_x, ecc_y=a.ecc_y, ecc_phase=a.ecc_phase, backlash=a.backlash)
-    p = Params(nd["delta"], nd["eps"], nd["beta"], nd["kappa"])
-    s = silent(p)
-    found = orbits(p, a.m_max)
-    warns = p.regime_warnings()
-    if a.json:
-        _json_out({"nondimensional": nd, "silent": s, "orbits": [o.as_json() for o in found], "warnings": warns})
-        return 0
-    print("Non-dimensional parameters (eqs. 3, 9, 13):")
-    print(f"  δ = c/(ΩI) = {p.delta:.6g}   ε = {p.eps:.6g}   β = {p.beta:.6g}   κ = rk/(Ω²I) = {p.kappa:.6g}")
-    print(f"  mean drive torque T = 4πcΩ = {nd['drive_torque']:.6g} N·m (eq. 9)")
-    for w in warns:
-        print(f"  note: {w}")
-    if s["exists"]:
-        print(f"Silent running is possible: ε = {p.eps:.3g} is below ε_max = {s['eps_max']:.3g} (eq. 22).")
+def _compare_differences(family, pwl, imp, kappa):
+    """The equivalence of the PWL and impacting orbits: P(m,1,0) eqs. (104)-(108); P(m,1,1)
+    section 7.2.1 (the same at leading order, each impact time mid-contact)."""
+    x = {k: float(v) for k, v in pwl.unknowns().items()}
+    y = {k: float(v) for k, v in imp.unknowns().items()}
+    sig0 = math.pi / math.sqrt(2 * kappa)  # eq. (34)
+    if family == "P10":
+        d = {
+            "va - vb": (x["va"] - x["vb"], "O(δ³), eq. (104)"),
+            "va - v_imp": (x["va"] - y["v"], "→ 0 as κ → ∞, eq. (105); O(δ²) at κ = κ₁/δ²"),
+            "phi + sigma/2 - phi_imp": (x["phi"] + x["sigma"] / 2 - y["phi"], "O(δ²), eqs. (106)-(107)"),
+            "sigma": (x["sigma"], f"→ 0 as κ → ∞, eq. (108); π/√(2κ) = {sig0:.6g} to leading order"),
+        }
     else:
-        print(f"Silent running is NOT possible: ε = {p.eps:.3g} exceeds ε_max = {s['eps_max']:.3g} (eq. 22); "
-              "reduce eccentricity or increase damping.")
-    stable = [o for o in found if o.stable]
-    if stable:
-        print(f"But {len(stable)} stable rattling orbit(s) coexist with it; a large enough disturbance can "
-              "lock the gears into one of them:")
-        for o in stable:
-            v = o.values.get("v", o.values.get("va", o.values.get("v1", float("nan"))))
-            print(f"  {o.type} {o.phase}-phase, impact velocity ≈ {v:.3g} (non-dimensional)")
-    else:
-        print("No stable rattling orbit of types P(m,1,0)/P(m,1,1) was found.")
-    return 0
+        d = {
+            "v1 - v2 (+β contact)": (x["v1"] - x["v2"], "small: entry ≈ exit speed, as (104)"),
+            "v3 - v4 (−β contact)": (x["v3"] - x["v4"], "small: entry ≈ exit speed, as (104)"),
+            "v1 - v1_imp": (x["v1"] - y["v1"], "→ 0 as κ → ∞: same orbit at leading order (section 7.2.1)"),
+            "v3 - v2_imp": (x["v3"] - y["v2"], "→ 0 as κ → ∞ (section 7.2.1)"),
+            "phi + sigma1/2 - phi_imp": (x["phi"] + x["sigma1"] / 2 - y["phi"],
+                                         "→ 0: the impact is mid-contact, as (106)-(107)"),
+            "psi + sigma2/2 - psi_imp": (x["psi"] + x["sigma2"] / 2 - y["psi"],
+                                         "→ 0: the impact is mid-contact, as (106)-(107)"),
+            "sigma1": (x["sigma1"], f"π/√(2κ) = {sig0:.6g} to leading order, eq. (34)"),
+            "sigma2": (x["sigma2"], f"π/√(2κ) = {sig0:.6g} to leading order, eq. (34)"),
+        }
+    lp, li = max(abs(z) for z in pwl.multipliers), max(abs(z) for z in imp.multipliers)
+    d["max|multiplier| pwl - impact"] = (lp - li, "small; the same stability (sections 6.2.2, 7.2.2)"
+                                         + ("" if pwl.stable == imp.stable else " — here the stability DIFFERS"))
+    return {k: {"value": v, "predicted": what} for k, (v, what) in d.items()}
 
 
 def cmd_compare(a):
-    """PWL and impacting orbits side by side: the equivalence claims (104)-(108)."""
+    """PWL and impacting orbits side by side: the equivalence claims (104)-(108), section 7.2."""
     from .orbits import orbits
     from .params import Params
     pw = Params(a.delta, a.eps, a.beta, a.kappa)
     im = Params(a.delta, a.eps, a.beta, None)
-    _warn(pw)
+    if not a.json:
+        _warn(pw)  # with --json they are the envelope's "warnings"
     P = {(o.m, o.phase): o for o in orbits(pw, a.m, exact=True, family=a.family) if o.m == a.m}
     I = {(o.m, o.phase): o for o in orbits(im, a.m, exact=True, family=a.family) if o.m == a.m}
-    rows = []
+    rows, label = [], ("P({m},1,0)" if a.family == "P10" else "P({m},1,1)").format(m=a.m)
     for key in sorted(set(P) | set(I)):
         p, i = P.get(key), I.get(key)
-        row = {"m": key[0], "phase": key[1], "pwl": p.as_json() if p else None, "impact": i.as_json() if i else None}
-        if p and i and a.family == "P10":
-            x, y = p.values, i.values
-            row["differences"] = {
-                "va - vb": {"value": x["va"] - x["vb"], "predicted": "O(δ³), eq. (104)"},
-                "va - v_imp": {"value": x["va"] - y["v"], "predicted": "→ 0 as κ → ∞, eq. (105); O(δ²) at κ = κ₁/δ²"},
-                "phi + sigma/2 - phi_imp": {"value": x["phi"] + x["sigma"] / 2 - y["phi"],
-                                            "predicted": "O(δ²), eqs. (106)-(107)"},
-                "sigma": {"value": x["sigma"], "predicted": "→ 0 as κ → ∞, eq. (108); π/√(2κ) to leading order"},
-            }
+        row = {"period": key[0], "phase": key[1], "pwl": p.as_json(pw) if p else None,
+               "impact": i.as_json(im) if i else None}
+        if p and i:
+            row["differences"] = _compare_differences(a.family, p, i, a.kappa)
         rows.append(row)
+    note = None
+    if not rows:
+        note = (f"no {label} orbit in either model here: the exact gluing equations have no root near the "
+                f"asymptotic seed with the right itinerary (its existence conditions fail, "
+                f"{'section 6.1.1' if a.family == 'P10' else 'section 7.1.1'}); "
+                f"`gearrattle orbits --m-max {max(a.m, 4)}` lists what exists")
+    elif any(r["pwl"] is None or r["impact"] is None for r in rows):
+        note = ("no differences where only one model has the orbit: it is born or destroyed (fold, grazing) "
+                "at slightly different parameters in the two models")
     if a.json:
-        _json_out({"params": pw.as_dict(), "rows": rows})
+        _json_out(_envelope("compare", pw, family=a.family, period=a.m, rows=rows,
+                            **({"note": note} if note else {})))
         return 0
-    print(f"{a.family} m = {a.m}: PWL (κ = {a.kappa:g}) against impacting model, δ = {a.delta:g}, "
-          f"ε = {a.eps:g}, β = {a.beta:g} (exact roots)")
+    print(f"{label}: PWL (κ = {a.kappa:g}) against impacting model, δ = {a.delta:g}, "
+          f"ε = {a.eps:g}, β = {a.beta:g} (exact roots, non-dimensional)")
     for row in rows:
         print(f"  {row['phase']}-phase: PWL {'found' if row['pwl'] else 'absent'}, impacting "
               f"{'found' if row['impact'] else 'absent'}")
         for name, d in row.get("differences", {}).items():
-            print(f"    {name:26s} = {d['value']:+.6e}   predicted {d['predicted']}")
+            print(f"    {name:30s} = {d['value']:+.6e}   predicted {d['predicted']}")
+    if note:
+        print(f"  note: {note}")
     return 0
+
+
+def _verdict_kind(verdict: str) -> str:
+    """The class of an ERRATA.md verdict: agrees / agrees, with a remark / typo / differs / …"""
+    v = verdict.strip()
+    if v.startswith("agrees"):
+        rest = v[len("agrees"):]
+        return "agrees, with a remark" if any(w in rest for w in ("typo", "wrong", "not remarked")) else "agrees"
+    for kind in ("typo", "differs", "incomplete"):
+        if v.startswith(kind):
+            return kind
+    return v.split(";")[0].split(":")[0].strip()
 
 
 def cmd_errata(a):
     from importlib.resources import files
     text = (files("gearrattle.generated") / "ERRATA.md").read_text()
+    cols = ("equation", "printed", "derived", "evidence", "verdict")
+    rows = [dict(zip(cols, [c.strip() for c in ln.strip().strip("|").split(" | ")])) for ln in text.splitlines()
+            if ln.startswith("| ") and not ln.startswith(("| equation ", "|---"))]
+    summary = {}
+    for r in rows:
+        r["kind"] = _verdict_kind(r.get("verdict", ""))
+        r["disagrees"] = r["kind"] != "agrees"
+        summary[r["kind"]] = summary.get(r["kind"], 0) + 1
     if a.json:
-        rows = [ln.strip("|").split(" | ") for ln in text.splitlines()
-                if ln.startswith("| ") and not ln.startswith(("| equation ", "|---"))]
-        _json_out([dict(zip(("equation", "printed", "derived", "evidence", "verdict"), [c.strip() for c in r])) for r in rows])
-    else:
+        _json_out(_envelope("errata", None, summary=summary, rows=rows))
+        return 0
+    if a.all:
         print(text)
+        return 0
+    order = sorted(summary.items(), key=lambda kv: (kv[0] != "agrees", -kv[1]))
+    print(f"The paper's printed formulas against the derivation ({len(rows)} rows, 40-digit evidence; "
+          "generated/ERRATA.md):")
+    print("  " + ", ".join(f"{n} {k}" for k, n in order))
+    bad = [r for r in rows if r["disagrees"]]
+    print(f"\nWhat disagrees ({len(bad)}):")
+    w = min(max(len(r["equation"]) for r in bad), 40) if bad else 0
+    for r in bad:
+        print(f"  {r['equation']:{w}s}  {r['verdict']}")
+    print("\n`gearrattle errata --all`: the full table with the printed and derived formulas and the evidence.")
     return 0
 
 
 # -- parser --------------------------------------------------------------------------
 
+_ORBITS_HELP = """\
+Every rattling orbit of the implemented families with m <= --m-max, in the impacting
+model unless --kappa is given (the default of `orbits`; `simulate` defaults to the PWL
+model with kappa = 1e8). Each orbit is an exact root of its gluing equations, verified
+a posteriori (correct itinerary, no extra boundary crossing) before it is listed.
+
+All quantities are non-dimensional (eq. 13): t in forcing periods, y the relative
+rotation, speeds dy/dt. How to read a line:
+  P(m,1,0)     one impact (or contact) at +beta every m forcing periods (section 5.1);
+  P(m,1,1)     one at +beta and one at -beta every m periods (section 7).
+  in/out-phase the two orbits of each type: in-phase impacts near t = 0 (mod 1), where
+               the forcing eps*cos(2*pi*t) peaks; out-of-phase near t = 1/2 (section 6.1).
+  phi, psi     impact times at +beta and -beta (P(m,1,1): psi ~ phi + m/2), eq. (53).
+  v            impact speed |y'| (impacting P(m,1,0)); v1, v2: at +beta, -beta
+               (impacting P(m,1,1)); PWL: sigma = contact time, va/vb = speeds entering
+               and leaving contact; P(m,1,1) PWL v1, v2 (+beta contact) and v3, v4 (-beta).
+  δ-expansion  the asymptotic value (eq. 36), with exact minus expansion.
+  multipliers  the two Floquet multipliers of the orbit's return map (section 5.3);
+               "stable" means both have modulus < 1 (a disturbed gear pair returns to it).
+  itinerary    what the check found: the margin (distance to grazing), how close each
+               free flight comes to the other wall (a grazing there would change the
+               orbit), or the speed at which it arrives there."""
+
 def build_parser():
-    ap = argparse.ArgumentParser(prog="gearrattle", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    sub = ap.add_subparsers(dest="command", metavar="COMMAND")
+    ap = _Parser(prog="gearrattle", description=__doc__,
+                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    from .cli_args import version
+    ap.add_argument("--version", action="version", version=f"%(prog)s {version()}")
+    sub = ap.add_subparsers(dest="command", metavar="COMMAND")  # sub-parsers are _Parser too
 
     p = sub.add_parser("silent", help="does the permanent-contact (silent) solution exist? eqs. (22)-(23)")
     _params_args(p, need_beta=False)
@@ -296,15 +429,17 @@ def build_parser():
     p.set_defaults(func=cmd_silent)
 
     p = sub.add_parser("orbits", help="rattling P(m,1,0)/P(m,1,1) orbits at given parameters",
-                       description="Every rattling orbit of the implemented families with m ≤ --m-max: "
-                       "impact phase φ (eq. 53), velocities, Floquet multipliers and stability. Each orbit "
-                       "is verified a posteriori (exact root, correct itinerary) before it is listed.")
+                       description=_ORBITS_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     _params_args(p)
     p.add_argument("--m-max", type=_whole("--m-max", 1, 64), default=4, help="largest period m (1..64, default 4)")
     p.add_argument("--family", type=_family, default=None, help="P10 or P11 (default: all)")
-    p.add_argument("--exact", action="store_true", help="report the exact roots of the gluing equations")
-    p.add_argument("--digits", type=_whole("--digits", 15, 1000), default=30, help="digits for --exact (15..1000)")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--exact", action="store_true",
+                   help="accepted for compatibility: the values printed are always the exact roots")
+    p.add_argument("--digits", type=_whole("--digits", 15, 1000), default=None,
+                   help="solve to N digits and print N significant digits (15..1000; default: solve to 30, "
+                        "print 10); in --json, N > 17 writes the unknowns as decimal strings")
+    p.add_argument("--progress", action="store_true", help="a progress bar on stderr even when it is not a terminal")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
     p.set_defaults(func=cmd_orbits)
 
     p = sub.add_parser("locate", help="solve the exact fold/graze/pd/plus1 condition for one parameter",
@@ -323,8 +458,8 @@ def build_parser():
     p.add_argument("--event", choices=("fold", "graze", "pd", "plus1"), default="fold",
                    help="fold, graze, pd or plus1 (default fold)")
     for name in ("delta", "eps", "beta"):
-        p.add_argument(f"--{name}", type=_number(f"--{name}"), default=None)
-    p.add_argument("--kappa", type=_number("--kappa"), default=None, help="contact stiffness: PWL model")
+        p.add_argument(f"--{name}", type=_param(f"--{name}"), default=None)
+    p.add_argument("--kappa", type=_param("--kappa"), default=None, help="contact stiffness: PWL model")
     p.add_argument("--digits", type=_whole("--digits", 15, 500), default=30)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_locate)
@@ -336,13 +471,16 @@ def build_parser():
                        "how many were rejected or not solved, and why.")
     p.add_argument("--family", type=_family, default="P10")
     p.add_argument("--m", type=_whole("--m", 1, 64), default=1)
-    p.add_argument("--beta", type=_number("--beta"), default=FIG17["beta"])
-    p.add_argument("--kappa", type=_number("--kappa"), default=None)
+    p.add_argument("--beta", type=_param("--beta"), default=FIG17["beta"])
+    p.add_argument("--kappa", type=_param("--kappa"), default=None)
     p.add_argument("--exact", action="store_true",
                    help="also solve the exact conditions along each line (verified points only)")
+    p.add_argument("--progress", action="store_true", help="a progress bar on stderr even when it is not a terminal")
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--json", action="store_true")
-    g.add_argument("--csv", action="store_true")
+    g.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
+    g.add_argument("--csv", action="store_true",
+                   help="one row per point: family,m,model,beta,kappa,event,phase,method,delta,eps,"
+                        "y_4pidelta_minus_eps (x = eps is the plane's abscissa)")
     p.set_defaults(func=cmd_loci)
 
     p = sub.add_parser("check", help="expansion errors against exact roots, with fitted orders in δ",
@@ -359,31 +497,16 @@ def build_parser():
     p.add_argument("--family", type=_family, default="P10")
     p.add_argument("--m", type=_whole("--m", 1, 64), default=1)
     p.add_argument("--phase", choices=("in", "out"), default="out")
-    p.add_argument("--eps1", type=_number("--eps1"), default=2.0, help="ε = eps1·δ (default 2)")
-    p.add_argument("--beta1", type=_number("--beta1"), default=12.0, help="β = beta1·δ (default 12)")
-    p.add_argument("--kappa1", type=_number("--kappa1"), default=None, help="κ = kappa1/δ² (PWL model)")
-    p.add_argument("--eps2", type=_number("--eps2"), default=None,
+    g = p.add_mutually_exclusive_group()  # one scaling of ε: --eps1 and --eps2 are refused together
+    g.add_argument("--eps1", type=_param("--eps1"), default=2.0, help="ε = eps1·δ (default 2)")
+    p.add_argument("--beta1", type=_param("--beta1"), default=12.0, help="β = beta1·δ (default 12)")
+    p.add_argument("--kappa1", type=_param("--kappa1"), default=None, help="κ = kappa1/δ² (PWL model)")
+    g.add_argument("--eps2", type=_param("--eps2"), default=None,
                    help="ε = eps2·δ² instead of eps1·δ: the fold scaling (137), P11 only")
-    p.add_argument("--deltas", type=_number("--deltas"), nargs="+", default=None, help="δ values (≥ 3)")
+    p.add_argument("--deltas", type=_param("--deltas"), nargs="+", default=None, help="δ values (≥ 3)")
     p.add_argument("--digits", type=_whole("--digits", 20, 500), default=40)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_check)
-
-    p = sub.add_parser("design", help="a machine designer's entry point: physical units in, verdict out",
-                       description="Converts a gear pair's physical data to (δ, ε, β, κ) by eqs. (3), (9), (13) "
-                       "and reports whether silent running is possible and which rattling orbits coexist.")
-    p.add_argument("--inertia", type=_number("--inertia"), required=True, help="I of each shaft assembly [kg·m²]")
-    p.add_argument("--damping", type=_number("--damping"), required=True, help="c [N·m·s/rad]")
-    p.add_argument("--stiffness", type=_number("--stiffness"), required=True, help="k [N/rad]")
-    p.add_argument("--radius", type=_number("--radius"), required=True, help="pitch radius r [m]")
-    p.add_argument("--speed", type=_number("--speed"), required=True, help="gross rotation rate Ω [rev/s]")
-    p.add_argument("--ecc-x", type=_number("--ecc-x", strict=False), required=True, help="eccentricity ε_X [rad]")
-    p.add_argument("--ecc-y", type=_number("--ecc-y", strict=False), required=True, help="eccentricity ε_Y [rad]")
-    p.add_argument("--ecc-phase", type=float, default=math.pi, help="phase ζ between them [rad] (default π)")
-    p.add_argument("--backlash", type=_number("--backlash"), required=True, help="half-backlash β [rad]")
-    p.add_argument("--m-max", type=_whole("--m-max", 1, 64), default=4)
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(func=cmd_design)
 
     p = sub.add_parser("compare", help="PWL and impacting orbits side by side, with predicted differences")
     p.add_argument("--family", type=_family, default="P10")
@@ -392,11 +515,14 @@ def build_parser():
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_compare)
 
-    p = sub.add_parser("errata", help="the paper's printed formulas set against the derivation")
-    p.add_argument("--json", action="store_true")
+    p = sub.add_parser("errata", help="the paper's printed formulas set against the derivation",
+                       description="A summary of generated/ERRATA.md: counts by verdict, then every row that "
+                       "does not simply agree. --all prints the full table (LaTeX formulas, evidence).")
+    p.add_argument("--all", action="store_true", help="the full table, every row")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
     p.set_defaults(func=cmd_errata)
 
-    for extra in ("cli_simulate", "cli_figures"):
+    for extra in ("cli_simulate", "cli_figures", "cli_design", "cli_orbit"):
         try:
             mod = __import__(f"gearrattle.{extra}", fromlist=["add_parser"])
         except ImportError:
@@ -419,6 +545,11 @@ def main(argv=None) -> int:
         return int(a.func(a) or 0)
     except GearRattleError as exc:
         print(f"gearrattle {a.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except OverflowError:
+        # The parsers keep every parameter ≤ 1e100; some combinations still leave float64.
+        print(f"gearrattle {a.command}: error: float64 overflow at these parameters: they lie far outside "
+              "the model's range (the paper's regime is δ ~ ε ~ β ≪ 1, κ ~ 1/δ²)", file=sys.stderr)
         return 2
     except BrokenPipeError:
         return 0

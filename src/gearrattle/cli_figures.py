@@ -2,8 +2,14 @@
 
 from __future__ import annotations
 
+import errno
+import os
 import sys
+import tempfile
 import time
+from pathlib import Path
+
+NAMES = ("fig9", "fig10", "fig13", "fig14", "fig15", "fig17")
 
 
 def add_parser(sub):
@@ -11,15 +17,47 @@ def add_parser(sub):
                        description="Figures from the runtime's own data: two-parameter diagrams with exact "
                        "loci over asymptotic lines, the stable-orbit count of Fig. 15, and Fig. 17's "
                        "coexisting orbits simulated from the analytic ones. Writes NAME.png and NAME.pdf.")
-    p.add_argument("name", choices=("fig9", "fig10", "fig13", "fig14", "fig15", "fig17", "all"))
-    p.add_argument("--out", default="figures", help="output folder (default ./figures)")
+    p.add_argument("name", choices=NAMES + ("all",))
+    p.add_argument("--out", default="figures", help="output folder, created if missing (default ./figures)")
     p.set_defaults(func=run)
+
+
+def check_out(out, names=NAMES) -> Path:
+    """The output folder, made if missing and tried for writing — before any computing.
+
+    Raises :class:`GearRattleError` (one line naming ``--out``) if ``out`` is a file, lies
+    under one, cannot be created, is not writable, or holds a folder where a figure's
+    NAME.png / NAME.pdf would go.
+    """
+    from .errors import GearRattleError
+    p = Path(out)
+    if p.exists() and not p.is_dir():
+        raise GearRattleError(f"--out {out}: is a file, not a folder (figures are written as NAME.png and "
+                              "NAME.pdf inside it)")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        why = "a part of it is a file" if exc.errno == errno.ENOTDIR else (exc.strerror or str(exc)).lower()
+        raise GearRattleError(f"--out {out}: cannot create this folder ({why})") from None
+    try:
+        with tempfile.TemporaryFile(dir=p):
+            pass
+    except OSError as exc:
+        raise GearRattleError(f"--out {out}: cannot write in this folder ({(exc.strerror or str(exc)).lower()})") \
+            from None
+    for name in names:
+        for ext in (".png", ".pdf"):
+            f = p / (name + ext)
+            if f.is_dir() or (f.exists() and not os.access(f, os.W_OK)):
+                raise GearRattleError(f"--out {out}: {f.name} there is a folder or not writable")
+    return p
 
 
 def run(a) -> int:
     from .errors import GearRattleError
+    names = list(NAMES) if a.name == "all" else [a.name]
+    check_out(a.out, names)  # before computing: a bad destination fails in no time
     from .figures import FIGURES
-    names = list(FIGURES) if a.name == "all" else [a.name]
     progress = lambda msg: print(msg, file=sys.stderr, flush=True)
     for name in names:
         t = time.perf_counter()

@@ -12,10 +12,16 @@ from .params import FIG17
 
 # Runs longer than this report progress to stderr (about once a second).
 _PROGRESS_PERIODS = 2000
+# --plot draws at most this many periods (without --settle: the whole run, so longer runs
+# are refused before computing) from at most _PLOT_POINTS samples plus the events.
+_PLOT_PERIODS = 2e4
+_PLOT_POINTS = 100_000
 
 _DESCRIPTION = """\
 Event-driven integration of eq. (14) with closed-form segment flows, then a verdict on
-what the run settles on. Defaults: the Fig. 17 parameters and start y=0, y'=2*pi*delta.
+what the run settles on. Defaults: the Fig. 17 parameters in the PWL model (kappa = 1e8;
+--kappa inf for the impacting model, the default of `orbits`) and start y=0, y'=2*pi*delta.
+All quantities are non-dimensional (eq. 13); --json follows docs/json.md.
 
 The verdict ("attractor") is one of:
   silent       permanent contact at +beta (Sec. 3), or stuck on +beta (impacting);
@@ -41,34 +47,48 @@ and, with --settle, settled."""
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
+    from .cli_args import HUGE, number, whole
+    from .simulation import M_MAX_MAX, PERIODS_MAX, T0_MAX, T0_WHY
+
     p = subparsers.add_parser(
         "simulate",
         help="integrate eq. (14) exactly, leg by leg, and classify the attractor",
         description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--delta", type=float, default=FIG17["delta"], help="damping δ (eq. 13)")
-    p.add_argument("--eps", type=float, default=FIG17["eps"], help="forcing amplitude ε")
-    p.add_argument("--beta", type=float, default=FIG17["beta"], help="half backlash β")
-    p.add_argument("--kappa", type=float, default=FIG17["kappa"],
-                   help="contact stiffness κ (eq. 13); 'inf' selects the impacting model")
-    p.add_argument("--y0", type=float, default=0.0, help="initial y")
-    p.add_argument("--v0", type=float, default=None, help="initial y' (default 2πδ)")
-    p.add_argument("--t0", type=float, default=0.0, help="initial time")
-    p.add_argument("--periods", type=float, default=None,
-                   help="forcing periods to integrate (default 200); with --settle the most "
+    p.add_argument("--delta", type=number("--delta", hi=HUGE), default=FIG17["delta"], help="damping δ > 0 (eq. 13)")
+    p.add_argument("--eps", type=number("--eps", 0, strict=False, hi=HUGE), default=FIG17["eps"],
+                   help="forcing amplitude ε ≥ 0")
+    p.add_argument("--beta", type=number("--beta", hi=HUGE), default=FIG17["beta"], help="half backlash β > 0")
+    p.add_argument("--kappa", type=number("--kappa", hi=HUGE, inf_ok=True), default=FIG17["kappa"],
+                   help="contact stiffness κ > δ²/8 (eq. 13): the PWL model, the default here (κ = 1e8); "
+                        "'inf' selects the impacting model")
+    p.add_argument("--y0", type=number("--y0", -HUGE, strict=False, hi=HUGE), default=None,
+                   help="initial y (default 0; impacting model: in [-β, β])")
+    p.add_argument("--v0", type=number("--v0", -HUGE, strict=False, hi=HUGE), default=None, help="initial y' (default 2πδ)")
+    p.add_argument("--t0", type=number("--t0", -T0_MAX, strict=False, hi=T0_MAX, why=T0_WHY), default=None,
+                   help="initial time, in [-1e7, 1e7] (default 0; only its phase t0 mod 1 matters)")
+    p.add_argument("--periods", type=number("--periods", 0, hi=PERIODS_MAX), default=None,
+                   help="forcing periods to integrate, in (0, 1e7] (default 200); with --settle the most "
                         "to integrate (default 20 damping times, 40/δ, at most 5e6)")
     p.add_argument("--settle", action="store_true",
                    help="integrate in chunks until the verdict is no longer 'transient' "
                         "(or --periods is used up)")
-    p.add_argument("--rtol", type=float, default=1e-7,
-                   help="strobe repeat tolerance for P(m,n+,n-), relative to β and max|y'| "
+    p.add_argument("--rtol", type=number("--rtol", 0, hi=1, hi_strict=True), default=1e-7,
+                   help="strobe repeat tolerance for P(m,n+,n-), relative to β and max|y'|, in (0, 1) "
                         "(default 1e-7)")
-    p.add_argument("--m-max", type=int, default=60, help="largest period m tried (default 60)")
-    p.add_argument("--r", type=float, default=1.0, help="restitution (impacting model), (0, 1]")
+    p.add_argument("--m-max", type=whole("--m-max", 1, M_MAX_MAX), default=60,
+                   help=f"largest period m tried, 1..{M_MAX_MAX} (default 60)")
+    p.add_argument("--r", type=number("--r", 0, hi=1), default=None,
+                   help="restitution in (0, 1] (impacting model, --kappa inf, only; default 1)")
     p.add_argument("--seed-orbit", metavar="ORBIT", default=None,
-                   help="start on an analytic orbit instead of --y0/--v0: 'P(2,1,0) out', 'P(1,1,1) in' "
-                        "(exact solution of its gluing equations) or 'silent' (the permanent-contact sinusoid)")
+                   help="start on an analytic orbit instead of --y0/--v0/--t0: 'P(2,1,0) out', "
+                        "'P(1,1,1) in' (exact solution of its gluing equations) or 'silent' (the "
+                        "permanent-contact sinusoid)")
     p.add_argument("--plot", metavar="FILE", default=None,
-                   help="write a PNG of y(t) (with --settle: of the last chunk only)")
+                   help=f"write a PNG of y(t)/β (the whole run, at most {_PLOT_PERIODS:g} periods; "
+                        "with --settle: the last chunk only)")
+    p.add_argument("--refine", action="store_true",
+                   help="refine the periodic attractor P(m,n+,n-) into the exact orbit (the events of the "
+                        "last m periods seed the engine of `gearrattle orbit`); --json adds an \"orbit\" object")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=run)
@@ -100,20 +120,61 @@ def seed_state(text, delta, eps, beta, kappa):
     return t0, y0, v0, found[0].type
 
 
+def _options_in_conflict(args, kappa):
+    """GearRattleError for options that would be accepted and then ignored."""
+    from .cli_args import fmt
+    if args.seed_orbit:
+        given = [f"--{n}" for n in ("y0", "v0", "t0") if getattr(args, n) is not None]
+        if given:
+            raise GearRattleError(f"--seed-orbit sets the start (t0, y0, y'0) itself: drop {', '.join(given)} "
+                                  "or --seed-orbit")
+    if args.r is not None and kappa is not None:
+        raise GearRattleError(f"--r (restitution) applies to the impacting model only (--kappa inf); the PWL "
+                              f"contact model (κ = {fmt(kappa)}) has none")
+    if args.plot and not args.settle and (args.periods or 200.0) > _PLOT_PERIODS:
+        raise GearRattleError(f"--plot draws the whole run: give --periods ≤ {_PLOT_PERIODS:g} with it "
+                              "(or --settle, which draws the last chunk)")
+
+
+def _check_destination(path):
+    """GearRattleError unless ``path`` can be written as an image (checked before computing)."""
+    import os
+
+    from matplotlib.backend_bases import FigureCanvasBase
+    ext = os.path.splitext(path)[1].lower().lstrip(".")
+    kinds = FigureCanvasBase.get_supported_filetypes()
+    if ext and ext not in kinds:
+        raise GearRattleError(f"--plot {path!r}: unknown image type '.{ext}' (use one of "
+                              f"{', '.join('.' + k for k in sorted(kinds))})")
+    if os.path.isdir(path):
+        raise GearRattleError(f"--plot {path!r} is a folder: give a file name such as {os.path.join(path, 'y.png')!r}")
+    folder = os.path.dirname(path) or "."
+    if not os.path.isdir(folder):
+        raise GearRattleError(f"--plot {path!r}: folder {folder!r} does not exist")
+    existed = os.path.exists(path)
+    try:
+        with open(path, "ab"):
+            pass
+    except OSError as exc:
+        raise GearRattleError(f"--plot {path!r} cannot be written ({exc.strerror or exc})") from None
+    if not existed:
+        os.remove(path)
+
+
 def run(args) -> int:
     from .simulation import simulate_long
 
     kappa = args.kappa
     if kappa is not None and math.isinf(kappa):
         kappa = None
-    kw = dict(delta=args.delta, eps=args.eps, beta=args.beta, kappa=kappa, y0=args.y0,
-              v0=args.v0, t0=args.t0, r=args.r)
+    kw = dict(delta=args.delta, eps=args.eps, beta=args.beta, kappa=kappa,
+              y0=0.0 if args.y0 is None else args.y0, v0=args.v0,
+              t0=0.0 if args.t0 is None else args.t0, r=1.0 if args.r is None else args.r)
     seeded = None
     try:
-        if not (args.rtol > 0 and math.isfinite(args.rtol)):
-            raise GearRattleError(f"--rtol must be a positive number, got {args.rtol!r}")
-        if args.m_max < 1:
-            raise GearRattleError(f"--m-max must be a whole number >= 1, got {args.m_max!r}")
+        _options_in_conflict(args, kappa)
+        if args.plot:
+            _check_destination(args.plot)
         if args.seed_orbit:
             kw["t0"], kw["y0"], kw["v0"], seeded = seed_state(args.seed_orbit, args.delta, args.eps,
                                                                args.beta, kappa)
@@ -121,45 +182,132 @@ def run(args) -> int:
         long_run = args.settle or (periods is not None and periods > _PROGRESS_PERIODS)
         progress = None
         if long_run and not args.quiet:
-            progress = lambda line: print(line, file=sys.stderr, flush=True)  # noqa: E731
-        res = simulate_long(**kw, periods=periods, settle=args.settle, dense=bool(args.plot),
+            progress = _progress_sink()
+        res = simulate_long(**kw, periods=periods, settle=args.settle,
                             keep=bool(args.plot) and not args.settle, progress=progress,
                             m_max=args.m_max, rtol=args.rtol)
+        refined = _refine(res.traj, kw["r"]) if args.refine else None
     except GearRattleError as exc:
-        print(f"gearrattle simulate: {exc}", file=sys.stderr)
+        print(f"gearrattle simulate: error: {exc}", file=sys.stderr)
         return 2
     tr = res.traj
     cl = tr.classification
-    out = {
-        "model": "impacting" if kappa is None else "pwl",
-        "params": tr.params,
-        "attractor": cl.label,
-        "status": tr.status,
-        "final": [float(x) for x in tr.final],
-        "events": res.events,
-        "event_counts": res.event_counts,
-        # Added fields: why the verdict is what it is, and how long the run was.
-        "attractor_reason": cl.reason,
-        "classification": cl.as_dict(),
-        "periods": res.periods,
-    }
+    # The common JSON head (docs/json.md): command, params, model, warnings.
+    from .params import Params
+    from .schema import envelope
+    try:
+        warns = Params(tr.params["delta"], tr.params["eps"], tr.params["beta"], tr.params["kappa"]).regime_warnings()
+    except GearRattleError:
+        warns = []
+    t_f, y_f, v_f = (float(x) for x in tr.final)
+    out = envelope("simulate", tr.params, warnings=warns,
+                   attractor=cl.label, attractor_reason=cl.reason, status=tr.status,
+                   final={"t": t_f, "y": y_f, "dy": v_f},  # the state (t, y, y') where the run ended
+                   events_total=res.events, event_counts=res.event_counts,
+                   classification=cl.as_dict(), periods=res.periods)
     if args.settle:
         out["settled"] = res.settled
+    if refined is not None:
+        out["orbit"] = refined.as_json()
     if seeded:
         out["seed_orbit"] = seeded
         out["matches_seed"] = out["attractor"] == seeded
     if args.plot:
-        _plot(args.plot, res.pieces + [tr], out)
+        try:
+            _plot(args.plot, res.pieces + [tr], out)
+        except OSError as exc:  # the destination was checked; it changed while computing
+            print(f"gearrattle simulate: error: --plot {args.plot!r} cannot be written "
+                  f"({exc.strerror or exc})", file=sys.stderr)
+            return 2
         out["plot"] = args.plot
     if args.json:
-        print(json.dumps(out, indent=1))
+        print(json.dumps(out, indent=1, allow_nan=False, default=_json_default))
     else:
-        t, y, v = out["final"]
-        print(f"attractor: {out['attractor']}  ({out['model']}, {out['periods']:.6g} periods, "
-              f"{out['events']} events, status {out['status']})")
+        t, y, v = t_f, y_f, v_f
+        model = "impacting model" if kappa is None else f"PWL model, κ = {kappa:g}"
+        print(f"attractor: {out['attractor']}  ({model}, {out['periods']:.6g} periods, "
+              f"{out['events_total']} events, status {out['status']})")
         print(f"  {cl.reason}")
         print(f"final: t = {t:.12g}  y = {y:.17g}  y' = {v:.17g}")
+        if refined is not None:
+            from .cli import _fmt_mult
+            print(f"refined: {refined.type} exact (30 digits, verified), "
+                  f"{'stable' if refined.stable else 'unstable'}, multipliers {_fmt_mult(refined.multipliers)}")
+            print(f"  {refined.admissibility.message}")
     return 0
+
+
+def _refine(tr, r):
+    """The exact orbit of the attractor the classifier named, seeded by the run's last m periods."""
+    from .engine import refine_events
+    from .itinerary import OrbitType
+    from .params import Params
+    cl = tr.classification
+    if cl.m is None or not cl.label.startswith("P("):
+        raise GearRattleError(f"--refine needs a periodic attractor P(m,n+,n-); the run's verdict is "
+                              f"'{cl.label}' (try --settle or a longer --periods)")
+    p = Params(tr.params["delta"], tr.params["eps"], tr.params["beta"], tr.params["kappa"])
+    t_end = float(tr.final[0])
+    orb = refine_events(p, tr.events, t_end - cl.m, cl.m, r=r)
+    named = OrbitType.parse(cl.label)
+    if (orb.type.n_plus, orb.type.n_minus) != (named.n_plus, named.n_minus):
+        raise GearRattleError(f"the refined orbit {orb.type} is not the attractor {cl.label} the classifier named")
+    return orb
+
+
+def _progress_sink():
+    """Where a long run's progress goes: one tqdm bar when stderr is a terminal, else the
+    once-a-second lines (logs keep them; stdout never gets any)."""
+    if not sys.stderr.isatty():
+        return lambda line: print(line, file=sys.stderr, flush=True)
+    import re
+
+    from tqdm import tqdm
+    bar = None
+
+    def sink(line):
+        nonlocal bar
+        mt = re.match(r"simulate: ([0-9.e+-]+)/([0-9.e+-]+) periods, (.*)", line)
+        if not mt:
+            print(line, file=sys.stderr, flush=True)
+            return
+        done, total = float(mt.group(1)), float(mt.group(2))
+        if bar is None:
+            bar = tqdm(total=total, desc="simulate", unit="period", unit_scale=True, file=sys.stderr,
+                       leave=False, dynamic_ncols=True)
+        bar.set_postfix_str(mt.group(3).split(" s: ")[-1], refresh=False)
+        bar.update(done - bar.n)
+        if done >= total or not mt.group(3).split(" s: ")[-1].startswith("transient"):
+            bar.close()
+    return sink
+
+
+def _json_default(x):
+    """numpy scalars and mpf in the output are numbers (docs/json.md)."""
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        return str(x)
+
+
+def _dense(pieces):
+    """(t, y, y') samples of the runs in ``pieces``: a uniform grid of at most _PLOT_POINTS
+    (200 per period when that fits) plus the event times (thinned to _PLOT_POINTS)."""
+    import numpy as np
+
+    t_lo, t_hi = float(pieces[0].legs[0][0]), float(pieces[-1].final[0])
+    n = int(min(200 * (t_hi - t_lo), _PLOT_POINTS)) + 1
+    out = []
+    for i, tr in enumerate(pieces):
+        a, b = float(tr.legs[0][0]), float(tr.final[0])
+        grid = np.linspace(t_lo, t_hi, n)
+        grid = grid[(grid >= a) & ((grid < b) if i < len(pieces) - 1 else (grid <= b))]
+        ev = np.array([float(e[0]) for e in tr.events])
+        if ev.size > _PLOT_POINTS // len(pieces):
+            ev = ev[np.linspace(0, ev.size - 1, _PLOT_POINTS // len(pieces)).astype(int)]
+        ts = np.unique(np.concatenate([grid, ev[(ev >= a) & (ev <= b)]]))
+        out.append(tr.strobe_at(list(ts)))  # the closed-form flow of each leg, at any times
+    return np.vstack(out)
 
 
 def _plot(path, pieces, out):
@@ -167,9 +315,8 @@ def _plot(path, pieces, out):
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import numpy as np
 
-    dense = np.vstack([p.dense for p in pieces if p.dense is not None])
+    dense = _dense(pieces)
     beta = out["params"]["beta"]
     fig, ax = plt.subplots(figsize=(8, 3.2))
     ax.plot(dense[:, 0], dense[:, 1] / beta, lw=0.7)

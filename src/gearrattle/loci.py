@@ -6,6 +6,8 @@ condition — multiplier +1 (fold, eq. 78; P(m,1,1): the ε ~ δ² cyclic fold (
 and the +1 lines (146)-(149)), multiplier −1 (period doubling, eqs. 76, 142-145), or a
 grazing (P(m,1,0): a freeplay turning point on y = −β, eqs. 69-71; P(m,1,1): v₂ = 0,
 eqs. 133-136). Lines are drawn in the (ε, 4πδ − ε) plane of Fig. 6 at fixed β.
+The PWL fold is the exception: its augmented system is nearly singular along the
+branch, so it is found as the branch's turning point instead (:func:`_pwl_fold`).
 
 The gluing equations are only necessary (section 5.2), so every exact point is checked
 a posteriori on its orbit (:func:`verify_point`: impact velocities > 0, each leg in its
@@ -41,7 +43,6 @@ from __future__ import annotations
 
 import math
 import re
-from types import SimpleNamespace
 
 import mpmath
 import numpy as np
@@ -49,7 +50,8 @@ import numpy as np
 from . import families
 from .errors import GearRattleError
 from .generated import model_mpmath as flow_mp
-from .orbits import NoOrbit, solve_exact, verify_itinerary
+from .admissibility import check_itinerary
+from .orbits import NoOrbit, multipliers, solve_exact
 from .params import Params, positive, whole
 
 EVENTS = ("fold", "graze", "pd", "plus1")
@@ -194,93 +196,49 @@ def _orbit_seed(fam, m, phase, event, p: Params):
     return {u: float(fam.expansion(u, phase, m, p)) for u in fam.unknowns}
 
 
-def _extra(fam, event, x, p_mp, m, tau=None):
-    """The bifurcation condition(s) appended to the gluing equations."""
+#: What each event appends to the gluing equations, in words (for messages).
+_CONDITION = {"fold": "a multiplier +1", "pd": "a multiplier −1", "graze": "a tangency to y = −β",
+              "plus1": "a multiplier +1"}
+
+
+def _extra(fam, event, x, p_mp, m, t_hat=None):
+    """The bifurcation condition(s) appended to the gluing equations; ``t_hat``: the time
+    of the freeplay turning point, for the P(m,1,0) graze."""
     if event == "fold":
         return [fam.mp.fold_condition(*x, *p_mp)]
     if event == "pd":
         return [fam.mp.pd_condition(*x, *p_mp)]
     if hasattr(fam.mp, "graze_condition"):
         return [fam.mp.graze_condition(*x, *p_mp)]
-    # Grazing of y = −β at the turning point of the freeplay leg (eqs. 69-71).
-    legs = fam.mp.legs(*x, *p_mp)
-    i = list(fam.mp.LEG_REGIMES).index("freeplay")
-    t0, y0, v0, _ = legs[4 * i: 4 * i + 4]
+    # Grazing of y = −β at the turning point t̂ of the freeplay leg (eqs. 69-71).
+    t0, y0, v0 = _freeplay_entry(fam.mp, x, p_mp)
     delta, eps, beta = p_mp[0], p_mp[1], p_mp[2]
-    y, v = flow_mp.freeplay_state(t0, tau, y0, v0, delta, eps)
+    y, v = flow_mp.freeplay_state(t0, t_hat - t0, y0, v0, delta, eps)
     return [v, y + beta]
+
+
+def _freeplay_entry(mod, x, p):
+    """(t, y, y') where the freeplay leg starts: t = φ (impacting), φ + σ (PWL)."""
+    legs = mod.legs(*x, *p)
+    i = list(mod.LEG_REGIMES).index("freeplay")
+    return tuple(legs[4 * i: 4 * i + 3])
 
 
 # -- a-posteriori check of an exact point -------------------------------------------
 
-def _velocities(fam):
-    return [u for u in fam.unknowns if u.startswith("v")]
+def verify_point(fam, event, x: dict, m: int, p: Params, digits: int = 30):
+    """Check the orbit of an exact bifurcation point: an :class:`~gearrattle.admissibility.Admissibility`.
 
-
-def _grazing_unknowns(fam, event):
-    """Unknowns the grazing condition itself sets to zero (they are checked ≈ 0, not > 0)."""
-    if event != "graze" or fam.family != "P11":
-        return ()  # P(m,1,0) grazes at a freeplay turning point (eqs. 69-71): no unknown vanishes
-    # Impacting: v₂ = 0 (eqs. 133-136). PWL: found as the −β contact shrinking to a
-    # tangency, σ₂ → 0 with v₃, v₄ → 0 (section 7.2: same line to leading order).
-    return ("v2",) if fam.model == "impact" else ("sigma2", "v3", "v4")
-
-
-def _without_vanished_contact(fam):
-    """The PWL P(m,1,1) family seen with its −β contact leg removed.
-
-    At the graze σ₂ = 0 and v₃ = v₄ = 0: legs b and d are one freeplay trajectory that
-    touches y = −β tangentially at t = ψ. Checking that merged leg (duration m − σ₁)
-    tests what matters — no other crossing — where the zero-length contact leg itself
-    can only report rounding.
+    Its ``reason`` is short and number-free, so that :func:`loci` can count rejections by
+    cause; ``message`` carries the numbers, ``margin`` the grazing margin. The check is the exact one of
+    admissibility.py at ``digits`` (pass the root as solved, not rounded to float): every
+    junction has the velocity sign its itinerary needs and every leg's turning points lie
+    inside its regime. On a grazing line the orbit must touch a wall at exactly one time
+    — the graze itself (P(m,1,0): a freeplay minimum on y = −β, eqs. 69-71; P(m,1,1):
+    arrival at −β with v₂ = 0, eqs. 133-136, or in the PWL model the −β contact shrunk to
+    a tangency, σ₂ = v₃ = v₄ = 0) — and be admissible everywhere else.
     """
-    def legs(*args):
-        v = list(fam.np.legs(*args))
-        return tuple(v[0:4] + v[4:7] + [v[7] + v[11] + v[15]])
-    return SimpleNamespace(unknowns=fam.unknowns, param_args=fam.param_args,
-                           np=SimpleNamespace(legs=legs, LEG_REGIMES=("contact_plus", "freeplay")))
-
-
-#: Why an impact velocity must be positive (the itinerary conditions), by (family, model, unknown).
-_VELOCITY_WHY = {
-    ("P11", "impact", "v1"): "leg b reaches y = +β moving down, so it crossed +β earlier",
-    ("P11", "impact", "v2"): "leg a reaches y = −β moving up, so it crossed −β earlier — (133)-(136) fail",
-}
-_VELOCITY_WHY_ANY = "the leg reaches its boundary moving away from it, so it crossed that boundary earlier"
-
-
-def verify_point(fam, event, x: dict, m: int, p: Params) -> tuple[bool, str, str]:
-    """Check the orbit of an exact bifurcation point: (ok, reason, message).
-
-    ``reason`` is short and number-free, so that :func:`loci` can count rejections by
-    cause; ``message`` carries the numbers. Checked: every impact velocity > 0 (except the
-    one a grazing sets to zero, which must be ≈ 0), then the itinerary (orbits.py: each
-    leg in its regime, no extra boundary crossing).
-    """
-    xf = {u: float(v) for u, v in x.items()}
-    vs = _velocities(fam)
-    scale = max(abs(xf[u]) for u in vs)
-    zero = _grazing_unknowns(fam, event)
-    for u in vs:
-        if u in zero:
-            continue
-        if not xf[u] > 0:
-            return (False, f"impact velocity {u} ≤ 0",
-                    f"{u} = {xf[u]:.6g} ≤ 0: {_VELOCITY_WHY.get((fam.family, fam.model, u), _VELOCITY_WHY_ANY)}")
-    tol = 1e-10  # relative: the grazing unknowns come out at the solve's digits, ≥ 15
-    for u in zero:
-        ref = xf["sigma1"] if u.startswith("sigma") else scale
-        if not abs(xf[u]) <= tol * ref:
-            return (False, f"grazing {u} not 0", f"{u} = {xf[u]:.6g} is not 0 at the graze")
-    check_fam = _without_vanished_contact(fam) if "sigma2" in zero else fam
-    ok, msg = verify_itinerary(check_fam, xf, m, p)
-    if not ok:
-        return False, re.split(r" by | has duration", msg)[0], msg
-    if zero:
-        msg = f"grazing: {' = '.join(zero)} = 0 (|·| ≤ {tol:g} relative); " + msg
-        if "sigma2" in zero:
-            msg += "; the −β contact has shrunk to a tangency at ψ and is checked as one freeplay leg"
-    return True, "verified", msg
+    return check_itinerary(fam, x, m, p, digits=digits, grazing=event == "graze")
 
 
 # -- the +1 point of P(m,1,1): continuation in the asymmetry ψ − φ − m/2 -------------
@@ -377,10 +335,10 @@ def _plus1_fold(fam, m, phase, given, free, q0, kappa, digits):
                 w, fcf = on_branch(Df, warm["w"])
                 if not abs(fcf) < mpmath.mpf(10) ** -8:
                     raise ValueError(f"tr − 1 − det = {mpmath.nstr(fcf, 3)} at the end")
-            except (ValueError, ZeroDivisionError) as exc:
+            except (ValueError, ZeroDivisionError):
                 raise GearRattleError(f"the +1 condition changes sign between ψ − φ − m/2 = "
-                                      f"{float(bracket[0]):.4g} and {float(bracket[1]):.4g} but did not "
-                                      f"converge ({exc})") from None
+                                      f"{float(bracket[0]):.4g} and {float(bracket[1]):.4g}, but no orbit "
+                                      "between them has tr − 1 − det = 0 to 10⁻⁸ (the branch may end there)") from None
             z0 = orbit(w, Df) + [w[-1]]
             break
         else:
@@ -393,8 +351,9 @@ def _plus1_fold(fam, m, phase, given, free, q0, kappa, digits):
     try:
         z = _newton(G, lambda *z: mpmath.jacobian(G, z), [mpmath.mpf(c) for c in z0],
                     mpmath.mpf(10) ** (-digits) * scale)
-    except (ValueError, ZeroDivisionError) as exc:
-        raise GearRattleError(f"the exact +1 conditions did not converge from the continued orbit ({exc})") from None
+    except (ValueError, ZeroDivisionError):
+        raise GearRattleError(f"the exact +1 conditions (gluing equations and tr − 1 − det = 0) found on the "
+                              f"continued orbit do not refine to {digits} digits") from None
     return z[:n], z[n], z[ipsi] - z[iphi] - mpmath.mpf(m) / 2
 
 
@@ -413,6 +372,130 @@ def _newton(F, J, x0, tol, maxsteps=30):
     return [x[i] for i in range(len(x))]
 
 
+# -- the PWL fold: the turning point of the orbit branch, followed in φ -------------
+
+def _from_impact(fam, x: dict, sigma) -> list:
+    """PWL unknowns of the orbit whose κ → ∞ limit is the impacting orbit x: each impact
+    is mid-contact and every contact lasts σ (eqs. 34, 105-108; as Family.seed_from_impact)."""
+    if fam.family == "P10":
+        v = dict(phi=x["phi"] - sigma / 2, sigma=sigma, va=x["v"], vb=x["v"])
+    else:
+        v = dict(phi=x["phi"] - sigma / 2, psi=x["psi"] - sigma / 2, sigma1=sigma, sigma2=sigma,
+                 v1=x["v1"], v2=x["v1"], v3=x["v2"], v4=x["v2"])
+    return [v[u] for u in fam.unknowns]
+
+
+def _newton_steps(F, J, w0, tol, maxsteps=40):
+    """Newton on F(w) = 0, converged when every step component is below tol·|w_i|: the PWL
+    gluing residuals carry terms of size κ, so a residual tolerance would depend on κ."""
+    w = mpmath.matrix(list(w0))
+    for _ in range(maxsteps):
+        dw = mpmath.lu_solve(J(*w), mpmath.matrix(F(*w)))
+        w = w - dw
+        if all(abs(dw[i]) <= tol * abs(w[i]) for i in range(len(w))):
+            return [w[i] for i in range(len(w))]
+    raise ValueError(f"Newton did not settle in {maxsteps} steps")
+
+
+def _pwl_fold(fam, m, phase, given, free, kappa, digits):
+    """Exact PWL cyclic fold (multipliers 1 and e^(−δm)): (x, q, evaluations) or GearRattleError.
+
+    Not the augmented system (gluing residuals, tr − 1 − det) from the expansion seed, as
+    for the other events: for the PWL orbits tr − 1 − det does not depend on the forcing
+    phase (P(m,1,0): on σ alone, 6.2.3; P(m,1,1): on ψ − φ and the contact times), while
+    the branch turns at the fold by moving the phase — so that system is nearly singular
+    along the branch (P(2,1,1), δ = 10⁻³, κ = 10¹²: smallest scaled singular value 10⁻⁸)
+    and Newton leaves for φ + k/2, often with ε < 0.
+
+    Instead the branch is followed in its turning coordinate: at each fixed φ the gluing
+    equations are solved for the other unknowns and the free parameter q (regular at the
+    fold, whose tangent is along φ), started from the impacting fold mapped to the PWL
+    unknowns (σ = π/√(2κ), mid-contact at the impact time; the PWL orbit is a smooth
+    function of κ^(−1/2) with the impacting one at κ^(−1/2) = 0); the fold is where
+    tr − 1 − det changes sign along it, solved by secant in φ on the branch through
+    that start.
+    """
+    imp = locate(fam.family, m, phase, "fold", **given, digits=max(digits, 20), reject=False)
+    n = len(fam.unknowns)
+    iphi = fam.unknowns.index("phi")
+    others = [i for i in range(n) if i != iphi]
+    label = f"{fam.label(m)} {phase}-phase"
+    count = {"solves": 0}
+    with mpmath.workdps(digits + 10):
+        kap = mpmath.mpf(kappa)
+        tol = mpmath.mpf(10) ** -digits
+
+        def pvec(q):
+            pv = {k: mpmath.mpf(v) for k, v in given.items()}
+            pv[free] = q
+            return [pv["delta"], pv["eps"], pv["beta"], kap, m]
+
+        def orbit(phi, w):
+            x = [None] * n
+            x[iphi] = phi
+            for k, i in enumerate(others):
+                x[i] = w[k]
+            return x
+
+        def on_branch(phi, w0):
+            """The orbit with this φ: Newton on the gluing equations in (x without φ, q)."""
+            F = lambda *w: list(fam.mp.residuals(*orbit(phi, w), *pvec(w[-1])))
+
+            def J(*w):
+                jx = fam.mp.jacobian(*orbit(phi, w), *pvec(w[-1]))
+                h = w[-1] * mpmath.sqrt(mpmath.eps)  # ∂/∂q by a central difference
+                dq = [(a - b) / (2 * h) for a, b in zip(F(*w[:-1], w[-1] + h), F(*w[:-1], w[-1] - h))]
+                return mpmath.matrix([[jx[r * n + i] for i in others] + [dq[r]] for r in range(n)])
+            count["solves"] += 1
+            w = _newton_steps(F, J, w0, tol)
+            return w, fam.mp.fold_condition(*orbit(phi, w), *pvec(w[-1]))
+
+        x_imp = {u: mpmath.mpf(v) for u, v in imp["orbit"].items()}
+        q_imp = mpmath.mpf(imp[free])
+        d = q_imp if free == "delta" else mpmath.mpf(given["delta"])
+        Params(float(d), 1.0, 1.0, kappa)  # κ > δ²/8 at the impacting fold's δ, or no contact flow
+        start = _from_impact(fam, x_imp, flow_mp.contact_time(d, kap))
+        seed = [start[i] for i in others] + [q_imp]
+        try:
+            w, g = on_branch(start[iphi], seed)
+        except (ValueError, ZeroDivisionError):
+            w = None
+        # The start is the branch of the requested orbit only if the solve stayed near it.
+        if w is None or not all(a * b > 0 and abs(a - b) <= abs(b) / 10 for a, b in zip(w, seed)):
+            sigma = start[fam.unknowns.index("sigma" if fam.family == "P10" else "sigma1")]
+            raise GearRattleError(
+                f"no {label} orbit at κ = {kappa:g} with φ = {float(start[iphi]):.6g} near the impacting fold "
+                f"({free} = {float(q_imp):.6g}) with its impacts made contacts of duration "
+                f"σ = {float(sigma):.3g}: the contacts are too long "
+                "for the impacting fold to locate the PWL one")
+        # Secant in φ on tr − 1 − det, each value on the branch warm-started from the last.
+        p0, g0, w0 = start[iphi], g, w
+        p1 = p0 + mpmath.mpf(10) ** -4
+        try:
+            w1, g1 = on_branch(p1, w0)
+            for _ in range(60):
+                if g1 == 0:
+                    break
+                if g1 == g0:
+                    raise ValueError("tr − 1 − det flat along the branch")
+                p2 = p1 - g1 * (p1 - p0) / (g1 - g0)
+                if abs(p2 - start[iphi]) > mpmath.mpf("0.1"):
+                    raise ValueError("left the start's neighbourhood")
+                p0, g0, w0 = p1, g1, w1
+                p1 = p2
+                w1, g1 = on_branch(p1, w0)
+                if abs(p1 - p0) <= tol:
+                    break
+            else:
+                raise ValueError("the secant did not settle")
+        except (ValueError, ZeroDivisionError):
+            raise GearRattleError(
+                f"tr − 1 − det has no zero on the {label} branch at κ = {kappa:g} within 0.1 in φ of the "
+                f"impacting fold (φ = {float(x_imp['phi']):.6g}): no fold of this orbit near it") from None
+        x = orbit(p1, w1)
+    return x, w1[-1], count["solves"]
+
+
 # -- locate and loci ---------------------------------------------------------------
 
 def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None, beta=None, kappa=None,
@@ -429,8 +512,15 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
     unlike the other events — also beyond ε = 4πδ, where all its verified points lie
     (module docstring); ``in_regime`` says on which side of 4πδ the point is.
 
+    ``event = "fold"`` in the PWL model: the turning point of the branch through the
+    impacting fold, found in φ (:func:`_pwl_fold`); ``seed`` is not used there.
+
     ``seed``: unknowns to start from instead of the asymptotic orbit (a neighbouring
     exact point, when :func:`loci` continues along a line).
+
+    The result's ``orbit`` holds the unknowns as floats, ``orbit_exact`` the same at
+    ``digits`` digits (strings). For the P(m,1,0) graze both also carry ``t_hat``, the
+    time t̂ = φ + m/2 + … of the freeplay minimum y' = 0 on y = −β (eq. 69).
     """
     m = whole("m", m, 1, 64)
     digits = whole("digits", digits, 15, 500)
@@ -444,6 +534,11 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
                               f"(got {', '.join(given) or 'none'})")
     given = {k: positive(k, v) for k, v in given.items()}
     kappa = positive("kappa", kappa, allow_none=True)
+    if kappa is not None:
+        # Params' own checks (κ > δ²/8: oscillatory contact, eq. 29) before any solve; with δ
+        # free they are made where δ is known (the PWL fold's start, the solution).
+        if "delta" in given:
+            Params(given["delta"], 1.0, 1.0, kappa)
     fam = families.get(family, "impact" if kappa is None else "pwl")
     free = ({"delta", "eps", "beta"} - set(given)).pop()
     if event == "fold" and fam.family == "P10" and free == "beta":
@@ -489,6 +584,11 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
             if abs(float(q) - q0) > 0.25 * q0:
                 raise GearRattleError(f"the nearest multiplier +1 is at {free} = {float(q):.6g}, far from the "
                                       f"asymptotic line ({q0:.6g}): no +1 point of this orbit near (146)")
+        elif event == "fold" and fam.model == "pwl":
+            xs, q, solves = _pwl_fold(fam, m, phase, given, free, kappa, digits)
+            z = list(xs) + [q]
+            extra_out["solved_by"] = (f"turning point of the branch through the impacting fold, followed in φ "
+                                   f"({solves} orbit solves)")
         else:
             p0 = Params(vals["delta"], vals["eps"], vals["beta"], kappa)
             start = seed
@@ -505,12 +605,16 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
                 return res + _extra(fam, event, x, p_mp, m, z[n + 1] if graze_tau else None)
             z0 = [mpmath.mpf(seed[u]) for u in fam.unknowns] + [mpmath.mpf(q0)]
             if graze_tau:
-                z0.append(mpmath.mpf(seed.get("t_hat", m / 2)))
+                # t̂ = φ + m/2 + … (eq. 69): half a period after the freeplay leg starts.
+                t_start = _freeplay_entry(fam.np, [seed[u] for u in fam.unknowns], fam.param_args(p0, m))[0]
+                z0.append(mpmath.mpf(seed.get("t_hat", float(t_start) + m / 2)))
             try:
                 z = mpmath.findroot(F, z0, tol=mpmath.mpf(10) ** (-2 * digits), maxsteps=80)
-            except (ValueError, ZeroDivisionError) as exc:
-                raise GearRattleError(f"the exact {event} conditions did not converge from the asymptotic "
-                                      f"seed ({exc}); the point may be outside the asymptotic regime") from None
+            except (ValueError, ZeroDivisionError):
+                # mpmath's own message ("try another starting point") means nothing to a user.
+                raise GearRattleError(f"the exact {event} conditions (gluing equations and {_CONDITION[event]}) "
+                                      f"have no root near the asymptotic seed {free} = {q0:.6g}: the point "
+                                      "may be outside the asymptotic regime") from None
             z = [z[i] for i in range(len(z0))]
             for i, u in enumerate(fam.unknowns):
                 if u.startswith(("phi", "psi")) and abs(float(z[i]) - seed[u]) > 0.25:
@@ -518,13 +622,17 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
                                           f"({u} = {float(z[i]):.6g}, seed {seed[u]:.6g}); no {event} of this "
                                           "orbit here")
         exact_text = mpmath.nstr(z[n], digits)
+        orbit_text = {u: mpmath.nstr(z[i], digits) for i, u in enumerate(fam.unknowns)}
+        t_hat_text = mpmath.nstr(z[n + 1], digits) if graze_tau else None
     if not float(z[n]) > 0:
         raise GearRattleError(f"the exact {event} conditions give {free} = {float(z[n]):.6g} ≤ 0: no {event} here")
     orbit = {u: float(z[i]) for i, u in enumerate(fam.unknowns)}
     solved = {**given, free: float(z[n])}
     p = Params(solved["delta"], solved["eps"], solved["beta"], kappa)
-    ok, reason, check = verify_point(fam, event, orbit, m, p)
-    if not ok and event == "plus1" and reason.startswith("impact velocity"):
+    x_exact = dict(zip(fam.unknowns, z[:n]))
+    adm = verify_point(fam, event, x_exact, m, p, digits)
+    ok, reason, check = adm.ok, adm.reason, adm.message
+    if not ok and event == "plus1":
         check += ("; on the +1 line (146) v₂₁ = 4β₁mπ²/(m²π² − 4) − mπ, negative wherever the line is "
                   "inside 0 < ε < 4πδ: no true orbit has a +1 point there")
     if not ok and reject:
@@ -532,14 +640,27 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
                               f"{fam.label(m)} {phase}-phase orbit fails the a-posteriori check: {check}")
     out = {free: float(z[n]), "asymptotic": q0, "event": event, "family": fam.family, "model": fam.model,
            "type": fam.label(m), "m": m, "phase": phase, "given": given,
-           "orbit": orbit, "digits": digits, "exact": exact_text,
-           "verified": ok, "check": check, "reason": reason,
+           "orbit": orbit, "orbit_exact": orbit_text, "digits": digits, "exact": exact_text,
+           "verified": ok, "check": check, "reason": reason, "margin": float(adm.margin),
+           "multipliers": _point_multipliers(fam, x_exact, m, p),
            "in_regime": p.eps < 4 * math.pi * p.delta, **extra_out}
     if graze_tau:
+        # The time of the graze itself, y' = 0 on y = −β (eq. 69), not measured from φ.
         out["orbit"]["t_hat"] = float(z[n + 1])
+        out["orbit_exact"]["t_hat"] = t_hat_text
     if kappa:
         out["given"]["kappa"] = kappa
     return out
+
+
+def _point_multipliers(fam, x, m, p) -> list:
+    """Multipliers at an exact point, from the root as solved (at a PWL fold, σ rounded to
+    a float moves the trace by ~κ·ulp(σ)). At a grazing impact (v = 0) the saltation
+    matrix (52) is singular and so are the multipliers: NaN (null in JSON)."""
+    try:
+        return list(multipliers(fam, x, m, p, exact=True))
+    except ZeroDivisionError:
+        return [complex(math.nan, math.nan)] * 2
 
 
 def _cause(msg: str) -> str:

@@ -17,12 +17,38 @@ import numpy as np
 
 from . import families
 from .errors import GearRattleError
+from .admissibility import check_itinerary
 from .generated import model_numpy as flow_np
 from .params import Params, whole
 
 
 @dataclass
 class Orbit:
+    """One verified rattling orbit of a family, at the parameters it was solved for.
+
+    Fields:
+
+    * ``family`` ("P10" = P(m,1,0), "P11" = P(m,1,1)), ``model`` ("impact" or "pwl"),
+      ``m`` (period in forcing periods), ``phase`` ("in" or "out": the two branches of
+      each type, section 6.1; out-of-phase P(m,1,0) impacts near t = m/2 + k);
+    * ``values``: unknown name → float, the family's unknowns named as in the paper —
+      P(m,1,0) impacting ``phi``, ``v`` (impact phase φ of eq. 53 and impact speed);
+      P(m,1,0) PWL ``phi``, ``sigma``, ``va``, ``vb`` (contact entry φ, contact time σ,
+      speeds entering and leaving contact); P(m,1,1) impacting ``phi``, ``psi``, ``v1``,
+      ``v2`` (impact times at +β and −β, speeds there); P(m,1,1) PWL ``phi``, ``psi``,
+      ``sigma1``, ``sigma2``, ``v1`` … ``v4`` (entry/exit speeds of the +β contact, then of
+      the −β contact). ``method`` says where they come from: "asymptotic" (the
+      δ-expansion) or "exact" (the root of the gluing equations, also in ``exact``);
+    * ``exact``: unknown name → mpf, the verified exact root (always solved);
+    * ``multipliers``: the two Floquet multipliers (complex), largest modulus first,
+      always from the exact root; ``as_json`` writes each as ``[re, im]``;
+    * ``stable``: both |multipliers| < 1; ``verified``: the exact root passed the
+      itinerary check, whose note is ``check``.
+
+    All quantities are non-dimensional (eq. 13): time in forcing periods, y the
+    relative rotation (walls at y = ±β), speeds dy/dt.
+    """
+
     family: str
     model: str
     m: int
@@ -34,19 +60,48 @@ class Orbit:
     verified: bool
     check: str  # what the a-posteriori itinerary check found
     exact: dict = field(default_factory=dict)  # unknown name → mpf, when solved exactly
+    #: The exact itinerary check of the exact root (admissibility.py): margin, turning points.
+    admissibility: object = None
 
     @property
     def type(self) -> str:
         return families.LABELS[self.family].format(m=self.m)
 
-    def as_json(self) -> dict:
-        out = {"type": self.type, "m": self.m, "phase": self.phase, "model": self.model}
-        out.update({k: float(v) for k, v in self.values.items()})
-        out["multipliers"] = [[float(z.real), float(z.imag)] for z in self.multipliers]
-        # ``method`` says where the printed unknowns come from; the multipliers always come
-        # from the verified exact root (see one_orbit).
-        out.update(stable=self.stable, method=self.method, multipliers_from="exact root",
-                   verified=self.verified, check=self.check)
+    def unknowns(self) -> dict:
+        """The exact root where solved (mpf), else ``values``."""
+        return dict(self.exact) if self.exact else dict(self.values)
+
+    def asymptotic(self, params: Params) -> dict | None:
+        """The δ-expansion of every unknown at ``params``, or None where none is generated."""
+        if self.method == "asymptotic":
+            return {k: float(v) for k, v in self.values.items()}
+        fam = families.get(self.family, self.model)
+        if not fam.has_expansion(self.phase, self.m):
+            return None
+        try:
+            return {u: float(fam.expansion(u, self.phase, self.m, params)) for u in fam.unknowns}
+        except (ZeroDivisionError, ValueError, OverflowError):
+            return None
+
+    def as_json(self, params: Params | None = None, digits: int | None = None) -> dict:
+        """The orbit object of docs/json.md. ``params`` (those it was solved at) gives the
+        events and the asymptotic values; ``digits`` > 17 writes the unknowns as strings."""
+        from . import schema
+        fam = families.get(self.family, self.model)
+        x = self.unknowns()
+        adm = getattr(self, "admissibility", None)
+        margin = getattr(adm, "margin", None) if adm is not None else None
+        out = {"type": self.type, "period": self.m, "phase": self.phase, "model": self.model,
+               "events": schema.events(fam, x, self.m, params) if params is not None else [],
+               "multipliers": [[float(z.real), float(z.imag)] for z in self.multipliers],
+               "stable": bool(self.stable), "verified": bool(self.verified),
+               "margin": None if margin is None else float(margin),
+               "unknowns": {k: schema.number(v, digits) for k, v in x.items()}}
+        if params is not None:
+            out["asymptotic"] = self.asymptotic(params)
+        if digits is not None:
+            out["digits"] = int(digits)
+        out["check"] = self.check
         return out
 
 
@@ -64,15 +119,47 @@ def solve_exact(fam: families.Family, m: int, phase: str, params: Params, seed: 
         J = lambda *x: _jac(fam, x, p, n)
         x0 = [mpmath.mpf(seed[u]) for u in fam.unknowns]
         scale = max(abs(params.delta), abs(params.beta), abs(params.eps)) ** 2
-        try:
-            x = mpmath.findroot(f, x0, J=J, tol=mpmath.mpf(10) ** (-2 * digits) * scale, maxsteps=60)
-        except (ValueError, ZeroDivisionError) as exc:
-            raise NoOrbit(f"findroot did not converge from the asymptotic seed ({exc})") from None
-        x = [x] if n == 1 else [x[i] for i in range(n)]
+        x = _newton(f, J, x0, mpmath.mpf(10) ** (-(digits + 2)) * scale)
         res = max(abs(r) for r in f(*x))
         if not res <= mpmath.mpf(10) ** (-digits) * scale:
-            raise NoOrbit(f"residual {mpmath.nstr(res, 3)} after findroot")
+            r0 = float(max(abs(r) for r in f(*x0)) / scale)
+            r0 = f"{r0:.2g}" if r0 < 1e300 else "> 1e300"
+            # In the user's terms, not mpmath's ("Try another starting point or tweak arguments").
+            raise NoOrbit(f"the exact gluing equations have no root near the asymptotic seed (relative "
+                          f"residual {r0} at the seed, {float(res / scale):.2g} after Newton): the expansion "
+                          "is too far from an exact orbit here, or no such orbit exists")
         return dict(zip(fam.unknowns, x))
+
+
+class _Stalled(Exception):
+    pass
+
+
+def _newton(f, J, x0, target, maxsteps=60, max_halvings=30):
+    """mpmath's damped Newton (MDNewton, as ``findroot`` uses) stopped as soon as the
+    residual is below ``target``, or when a step needs more than ``max_halvings`` halvings
+    to reduce it: the Newton direction is then no descent direction, there is no root
+    nearby, and the full descent to rounding (~130 halvings a step) would only cost time
+    — up to 10 s for a PWL orbit that does not exist."""
+    from mpmath.calculus.optimization import MDNewton
+    calls = [0]
+
+    def counted(*x):
+        calls[0] += 1
+        if calls[0] > max_halvings:
+            raise _Stalled
+        return f(*x)
+
+    x = mpmath.matrix(x0)
+    try:
+        for k, (x, res) in enumerate(MDNewton(mpmath.mp, counted, x0, J=J, verbose=False,
+                                              norm=lambda v: mpmath.norm(v, mpmath.inf))):
+            calls[0] = 0
+            if res <= target or k >= maxsteps:
+                break
+    except (_Stalled, ZeroDivisionError):  # no descent, or a singular Jacobian: no root here
+        pass
+    return [x[i] for i in range(len(x0))]
 
 
 def _jac(fam, x, p, n):
@@ -86,13 +173,6 @@ class NoOrbit(Exception):
 
 # -- a-posteriori itinerary check -------------------------------------------------------
 
-_FLOWS = {
-    "freeplay": lambda t0, s, y0, v0, p: flow_np.freeplay_state(t0, s, y0, v0, p.delta, p.eps),
-    "contact_plus": lambda t0, s, y0, v0, p: flow_np.contact_plus_state(t0, s, y0, v0, p.delta, p.eps, p.beta, p.kappa),
-    "contact_minus": lambda t0, s, y0, v0, p: flow_np.contact_minus_state(t0, s, y0, v0, p.delta, p.eps, p.beta, p.kappa),
-}
-
-
 def leg_data(fam, x: dict, m: int, params: Params):
     """(regime, entry time, y, y', duration) for each leg of the orbit."""
     vals = fam.np.legs(*[float(x[u]) for u in fam.unknowns], *fam.param_args(params, m))
@@ -100,61 +180,35 @@ def leg_data(fam, x: dict, m: int, params: Params):
     return [(reg, *vals[4 * i: 4 * i + 4]) for i, reg in enumerate(fam.np.LEG_REGIMES)]
 
 
-def verify_itinerary(fam, x: dict, m: int, params: Params, samples: int = 2001) -> tuple[bool, str]:
-    """Does every leg stay in its regime, with no extra boundary crossing?
+def verify_itinerary(fam, x: dict, m: int, params: Params, digits: int = 30, grazing: bool = False) -> tuple[bool, str]:
+    """Does every leg stay in its regime, with no extra boundary crossing? (ok, message).
 
-    Each leg is sampled densely on its closed-form flow; freeplay legs must keep
-    |y| < β inside, contact legs y > β (or y < −β). Turning points of freeplay legs (where
-    a grazing would happen first, eqs. 69-71) are located on the samples and their
-    margin is reported.
+    Decided exactly, from the turning points of each leg and the velocity signs at its
+    ends, at ``digits`` digits: see :func:`gearrattle.admissibility.check_itinerary`.
     """
-    b = params.beta
-    report = []
-    for i, (reg, t0, y0, v0, dur) in enumerate(leg_data(fam, x, m, params)):
-        if not dur > 0:
-            return False, f"leg {i} ({reg}) has duration {dur:.3g} ≤ 0"
-        s = np.linspace(0.0, dur, samples)[1:-1]
-        y, v = (np.asarray(a, dtype=float) for a in _FLOWS[reg](t0, s, y0, v0, params))
-        if reg == "freeplay":
-            # Entered at one boundary: the margin that matters is to the *other* one (a
-            # grazing there, eqs. 70-71) and that the leg does not leave early.
-            far = b + np.sign(y0) * y
-            near = b - np.sign(y0) * y
-            margin = np.minimum(far, near)
-            other = "−" if y0 > 0 else "+"
-            y_end, v_end = (float(np.asarray(a)) for a in _FLOWS[reg](t0, dur, y0, v0, params))
-            if np.sign(y_end) != np.sign(y0):
-                # It ends on the far boundary (P(m,1,1)): the grazing measure is the arrival
-                # speed there (v₂ of eqs. 133-136), not the distance, which is 0 at the end.
-                report.append(f"leg {i} freeplay reaches y = {other}β at t = {t0 + dur:.6g} with "
-                              f"|y'| = {abs(v_end):.3g}")
-            else:
-                k = int(np.argmin(far))
-                report.append(f"leg {i} freeplay comes within {far[k]:.3g} of y = {other}β "
-                              f"at t = {t0 + s[k]:.6g}")
-        elif reg == "contact_plus":
-            margin = y - b
-        else:
-            margin = -b - y
-        k = int(np.argmin(margin))
-        if margin[k] <= 0:
-            return False, (f"itinerary broken: leg {i} ({reg}) crosses its boundary by {-margin[k]:.3g} "
-                           f"at t = {t0 + s[k]:.6g}")
-    return True, "itinerary ok: " + "; ".join(report) + f" (β = {b:.3g})"
+    adm = check_itinerary(fam, x, m, params, digits=digits, grazing=grazing)
+    return adm.ok, adm.message
 
 
 # -- stability -------------------------------------------------------------------------
 
 def multipliers(fam, x: dict, m: int, params: Params, exact=False):
-    """Floquet multipliers: eigenvalues of the monodromy matrix (sections 5.3, 6.1.2)."""
+    """Floquet multipliers: eigenvalues of the monodromy matrix (sections 5.3, 6.1.2).
+
+    ``exact``: the 2×2 monodromy at 30 digits and its eigenvalues from trace and
+    determinant at that precision, λ = tr/2 ± √(tr²/4 − det) (det = e^(−δm) exactly, 6.1.3),
+    so that a multiplier at a fold is 1 to ~20 digits rather than to float rounding.
+    """
     if exact:
         with mpmath.workdps(30):
-            vals = fam.mp.monodromy(*[x[u] for u in fam.unknowns], *fam.param_args(params, m, "mp"))
-            M = np.array([[complex(vals[0]), complex(vals[1])], [complex(vals[2]), complex(vals[3])]]).real
+            a, b, c, d = fam.mp.monodromy(*[x[u] for u in fam.unknowns], *fam.param_args(params, m, "mp"))
+            half, det = (a + d) / 2, a * d - b * c
+            root = mpmath.sqrt(mpmath.mpc(half * half - det))
+            lam = [complex(half + root), complex(half - root)]
+            lam = [complex(z.real, 0.0) if z.imag == 0 else z for z in lam]
     else:
         vals = fam.np.monodromy(*[float(x[u]) for u in fam.unknowns], *fam.param_args(params, m))
-        M = np.array(vals, dtype=float).reshape(2, 2)
-    lam = np.linalg.eigvals(M)
+        lam = np.linalg.eigvals(np.array(vals, dtype=float).reshape(2, 2))
     lam = sorted(lam, key=lambda z: (-abs(z), -z.imag))
     return tuple(complex(z) for z in lam)
 
@@ -162,24 +216,38 @@ def multipliers(fam, x: dict, m: int, params: Params, exact=False):
 # -- the user-facing call ---------------------------------------------------------------
 
 def orbits(params: Params, m_max: int = 4, exact: bool = False, digits: int = 30,
-           family: str | None = None) -> list[Orbit]:
-    """Every P(m,1,0) / P(m,1,1) orbit (m ≤ m_max, in- and out-of-phase) that exists here."""
+           family: str | None = None, progress=None, refused: list | None = None) -> list[Orbit]:
+    """Every P(m,1,0) / P(m,1,1) orbit (m ≤ m_max, in- and out-of-phase) that exists here.
+
+    Roots of the gluing equations whose trajectory fails the exact itinerary check are
+    not orbits; with ``refused`` (a list) they are reported there with the reason.
+
+    ``progress(done, total)``, if given, is called after each (family, m, phase) tried."""
     m_max = whole("m_max", m_max, 1, 64)
     digits = whole("digits", digits, 15, 1000)
     out = []
     fams = [f for f in families.available() if f.model == params.model and (family is None or f.family == family)]
     if family is not None and not fams:
         families.get(family, params.model)  # raises with the list of what exists
+    total, done = sum(len(f.np.PHASES) for f in fams) * m_max, 0
+    if progress is not None:
+        progress(0, total)
     for fam in fams:
         for m in range(1, m_max + 1):
             for phase in fam.np.PHASES:
-                orb = one_orbit(fam, m, phase, params, exact, digits)
+                orb = one_orbit(fam, m, phase, params, exact, digits, refused)
                 if orb is not None:
                     out.append(orb)
+                done += 1
+                if progress is not None:
+                    progress(done, total)
     return out
 
 
-def one_orbit(fam, m, phase, params, exact=False, digits=30) -> Orbit | None:
+def one_orbit(fam, m, phase, params, exact=False, digits=30, refused: list | None = None) -> Orbit | None:
+    """The verified orbit of one type and phase, or None. A root of the gluing equations
+    that fails the exact itinerary check is not an orbit: it is appended to ``refused``
+    (type, phase, model, reason, message) when a list is given."""
     has_exp = fam.has_expansion(phase, m)
     try:
         if has_exp:
@@ -196,8 +264,11 @@ def one_orbit(fam, m, phase, params, exact=False, digits=30) -> Orbit | None:
         return None
     if not _same_branch(fam, asym, ex, params):
         return None  # findroot wandered to another orbit type's root: not this branch
-    ok, msg = verify_itinerary(fam, ex, m, params)
-    if not ok:
+    adm = check_itinerary(fam, ex, m, params, digits=digits if exact else 20)
+    if not adm.ok:
+        if refused is not None:
+            refused.append({"type": fam.label(m), "phase": phase, "model": fam.model,
+                            "reason": adm.reason, "message": adm.message})
         return None
     # Without a generated expansion there is no asymptotic answer to report: say so.
     use_exact = exact or not has_exp
@@ -209,7 +280,7 @@ def one_orbit(fam, m, phase, params, exact=False, digits=30) -> Orbit | None:
     stable = max(abs(z) for z in lam) < 1
     method = "exact" if exact else ("asymptotic" if has_exp else "exact (seeded by the impacting orbit)")
     return Orbit(fam.family, fam.model, m, phase, {k: float(v) for k, v in values.items()}, lam, stable,
-                 method, True, msg, ex)
+                 method, True, adm.message, ex, adm)
 
 
 def _same_branch(fam, asym, ex, params) -> bool:

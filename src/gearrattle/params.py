@@ -1,4 +1,4 @@
-"""Parameters of eq. (14) and the physical quantities they come from (eqs. 3, 9, 13)."""
+"""Parameters of eq. (14); the physical quantities they come from are converted in design.py."""
 
 from __future__ import annotations
 
@@ -48,6 +48,11 @@ class Params:
         object.__setattr__(self, "eps", positive("eps", self.eps))
         object.__setattr__(self, "beta", positive("beta", self.beta))
         object.__setattr__(self, "kappa", positive("kappa", self.kappa, allow_none=True))
+        if self.kappa is not None and 8 * self.kappa <= self.delta ** 2:
+            # Overdamped contact: the contact flows of eq. (29) (frequency √(2κ − δ²/4)) are not
+            # oscillatory, and every formula built on them turns complex.
+            raise GearRattleError(f"kappa must exceed delta²/8 = {self.delta ** 2 / 8:g} (underdamped contact, "
+                                  f"eq. 29), got {self.kappa!r}")
 
     @property
     def model(self) -> str:
@@ -85,32 +90,8 @@ class Params:
         return asdict(self)
 
 
-def from_physical(*, inertia, damping, stiffness, radius, speed, ecc_x, ecc_y, ecc_phase, backlash) -> dict:
-    """Non-dimensional parameters from a gear pair, eqs. (3), (9), (13).
-
-    Units: inertia I of each shaft assembly [kg·m²]; damping c [N·m·s/rad]; mesh
-    stiffness k [N/rad of relative rotation]; pitch radius r [m]; gross rotation
-    rate Ω [rev/s]; eccentricities ε_X, ε_Y [rad of relative rotation, non-dimensional];
-    phase ζ between them [rad]; backlash β [rad of relative rotation].
-    """
-    I = positive("inertia", inertia)
-    c = positive("damping", damping)
-    k = positive("stiffness", stiffness)
-    r = positive("radius", radius)
-    om = positive("speed", speed)
-    for name, val in (("ecc_x", ecc_x), ("ecc_y", ecc_y)):
-        if not (isinstance(val, (int, float)) and math.isfinite(val) and val >= 0):
-            raise GearRattleError(f"{name} must be a finite number ≥ 0 (got {val!r})")
-    try:
-        zeta = float(ecc_phase)
-    except (TypeError, ValueError):
-        raise GearRattleError(f"ecc_phase must be an angle in radians (got {ecc_phase!r})") from None
-    if not math.isfinite(zeta):
-        raise GearRattleError(f"ecc_phase must be a finite angle in radians (got {ecc_phase!r})")
-    b = positive("backlash", backlash)
-    eps = math.sqrt(max(ecc_x**2 + ecc_y**2 - 2 * ecc_x * ecc_y * math.cos(zeta), 0.0))  # eq. (3)
-    if eps == 0:
-        raise GearRattleError("the effective eccentricity of eq. (3) is 0: no forcing, nothing rattles "
-                              "(ecc_x, ecc_y > 0 and not cancelling)")
-    return dict(delta=c / (om * I), kappa=r * k / (om**2 * I), eps=eps, beta=b,  # eq. (13)
-                drive_torque=4 * math.pi * c * om)  # eq. (9)
+# The physical converter (eqs. 2-3, 9, 13) lives in design.py, with the engineering units.
+def from_physical(**kw) -> dict:
+    """See :func:`gearrattle.design.from_physical` (moved there)."""
+    from .design import from_physical as _fp
+    return _fp(**kw)

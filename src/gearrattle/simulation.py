@@ -853,6 +853,16 @@ def _check_positive_finite(name, x, rng="(0, ∞)"):
         raise GearRattleError(f"{name} must be a finite number in {rng}, got {x!r}") from None
 
 
+#: The one range of ``periods`` (every entry point, and the CLI's --periods).
+PERIODS_MAX = 1e7
+#: Start times are limited to |t0| ≤ T0_MAX. Why: the forcing has period 1, so t0 only
+#: sets its phase, and a float64 time keeps that phase to ulp(t0): 1.9e-9 of a period at
+#: 1e7 (and at the end of the longest run, t0 + PERIODS_MAX), but 1.5e4 periods at 1e20.
+T0_MAX = 1e7
+T0_WHY = ("the forcing has period 1, so t0 only sets its phase, and float64 time resolves "
+          "that phase to ulp(t0) (2e-9 of a period at 1e7; none left at 1e16): give t0 modulo 1")
+
+
 def _validate(delta, eps, beta, kappa, y0, v0, t0, periods, r):
     _check_positive_finite("delta", delta)
     try:
@@ -875,11 +885,13 @@ def _validate(delta, eps, beta, kappa, y0, v0, t0, periods, r):
             raise GearRattleError(f"{name} must be a finite number, got {x!r}") from None
         if not math.isfinite(xf):
             raise GearRattleError(f"{name} must be a finite number, got {x!r}")
+    if abs(float(t0)) > T0_MAX:
+        raise GearRattleError(f"t0 must be a finite number in [-1e7, 1e7], got {t0!r}: {T0_WHY}")
     try:
         pf = float(periods)
     except (TypeError, ValueError):
         raise GearRattleError(f"periods must be a number in (0, 1e7], got {periods!r}") from None
-    if not math.isfinite(pf) or pf <= 0 or pf > 1e7:
+    if not math.isfinite(pf) or pf <= 0 or pf > PERIODS_MAX:
         raise GearRattleError(f"periods must be a number in (0, 1e7], got {periods!r}")
     try:
         rf = float(r)
@@ -887,6 +899,9 @@ def _validate(delta, eps, beta, kappa, y0, v0, t0, periods, r):
         raise GearRattleError(f"r must be a restitution coefficient in (0, 1], got {r!r}") from None
     if not (0 < rf <= 1):
         raise GearRattleError(f"r must be a restitution coefficient in (0, 1], got {r!r}")
+    if kappa is not None and rf != 1:
+        raise GearRattleError(f"r (restitution) applies to the impacting model only (kappa=None); the "
+                              f"PWL contact model (kappa = {kappa!r}) has none, got r={r!r}")
     if kappa is None and abs(float(y0)) > float(beta):
         raise GearRattleError(
             f"y0 must lie in [-beta, beta] = [{-float(beta):g}, {float(beta):g}] for the "
@@ -1080,6 +1095,10 @@ class LongRun:
         return self.traj.attractor
 
 
+#: Largest period m the classifier of simulate_long tries (it evaluates ~2·m_max strobe samples).
+M_MAX_MAX = 1000
+
+
 def default_settle_periods(delta: float) -> float:
     """Periods ``simulate_long(settle=True)`` allows by default: 20 damping times 2/δ
     (a transient of size 1 decays to 2e-9 in them), at least 10³, at most 5·10⁶."""
@@ -1102,14 +1121,26 @@ def simulate_long(delta: float = FIG17["delta"], eps: float = FIG17["eps"],
     length and the residuals of earlier chunks, so "transient" versus "other" is judged
     on the run, not the chunk. ``settle=True``: stop as soon as the verdict is no longer
     "transient", after at most ``periods`` (default :func:`default_settle_periods`).
-    ``progress`` receives a one-line report at most about once a second.
+    ``progress`` receives a one-line report at most about once a second. ``m_max``,
+    ``rtol`` and ``tail`` are the classifier's (:func:`diagnose`): every chunk's verdict,
+    hence the stopping decision of ``settle``, uses them.
     """
     if v0 is None:
         v0 = 2 * math.pi * float(delta)
     if periods is None:
         periods = default_settle_periods(delta) if settle else 200.0
-    _validate(delta, eps, beta, kappa, y0, v0, t0, min(float(periods), 1e7), r)
+    _validate(delta, eps, beta, kappa, y0, v0, t0, periods, r)
     periods = float(periods)
+    try:
+        m_max = int(m_max)
+        rtol = float(rtol)
+    except (TypeError, ValueError):
+        raise GearRattleError(f"m_max must be a whole number in [1, {M_MAX_MAX}] and rtol a number "
+                              f"in (0, 1), got m_max={m_max!r}, rtol={rtol!r}") from None
+    if not 1 <= m_max <= M_MAX_MAX:
+        raise GearRattleError(f"m_max must be a whole number in [1, {M_MAX_MAX}], got {m_max!r}")
+    if not (0 < rtol < 1):
+        raise GearRattleError(f"rtol must be a number in (0, 1), got {rtol!r}")
     T = 2 / float(delta)
     if chunk is None:
         chunk = min(max(T / 4, 2000.0), 5e4)
@@ -1126,6 +1157,8 @@ def simulate_long(delta: float = FIG17["delta"], eps: float = FIG17["eps"],
                       dense=dense)
         tr.prior_periods = done
         tr.prior_residuals = list(prior)
+        # The verdict with the caller's m_max, rtol and tail (tr.classification returns it).
+        tr._attractor = diagnose(tr, tail=tail, m_max=m_max, rtol=rtol)
         done += step
         for _, kind, side, _ in tr.events:
             key = f"{kind}{'+' if side > 0 else '-'}"

@@ -1,0 +1,259 @@
+"""The one JSON vocabulary of every ``gearrattle <command> --json`` (written up in docs/json.md).
+
+Every command prints one object::
+
+    {"command": "orbits", "params": {"delta", "eps", "beta", "kappa"}, "model": "impact" | "pwl" | null,
+     "warnings": [...], <the command's own fields>}
+
+``params.kappa`` is null for the impacting model; a parameter the command does not fix
+(``loci`` sweeps δ and ε, ``check`` sweeps δ) is null. Every orbit, in any command, is an
+:data:`ORBIT` object (the orbit object of issue 10): its events are computed from the
+orbit's legs, so in-/out-of-phase, P(m,1,0)/P(m,1,1) and impacting/PWL orbits read alike.
+
+Numbers are JSON numbers, except values asked for with more than 17 significant digits
+(``--digits N``, N > 17), which are decimal strings with N digits (a JSON number cannot
+carry them through a float64 parser).
+
+Commands build their output with :func:`envelope`; :func:`validate` checks an object
+against the schema (``tests/test_json_schema.py`` runs every command through it).
+"""
+
+from __future__ import annotations
+
+import math
+
+SCHEMA_VERSION = 1
+
+
+# -- the schema, as data ----------------------------------------------------------------
+# A spec is: a type or tuple of types; "num" (a JSON number or a decimal string, null
+# not allowed); a list [spec] (every item follows spec); a dict {key: spec} (an object
+# with exactly these keys, keys ending in "?" optional; "*" maps any further key to a
+# spec); Null(spec) (spec or null); OneOf(a, b, …) (a string from that set).
+
+class Null:
+    def __init__(self, spec):
+        self.spec = spec
+
+
+class OneOf:
+    def __init__(self, *values):
+        self.values = values
+
+
+NUM = "num"
+NUMBER = (int, float)
+
+PARAMS = {"delta": Null(NUMBER), "eps": Null(NUMBER), "beta": Null(NUMBER), "kappa": Null(NUMBER),
+          "r?": Null(NUMBER)}
+
+EVENT = {"t": NUMBER, "wall": OneOf("+", "-"), "v_in": NUMBER, "v_out": NUMBER, "duration?": NUMBER}
+
+ORBIT = {
+    "type": str,                      # "P(1,1,0)"
+    "period": int,                    # m: forcing periods per orbit
+    "phase": Null(OneOf("in", "out")),
+    "model": OneOf("impact", "pwl"),
+    "events": [EVENT],                # impacts (impact) or contacts (pwl), by t in [0, period)
+    "multipliers": [[NUMBER]],        # [[re, im], [re, im]], largest modulus first
+    "stable": bool,                   # every |multiplier| < 1
+    "verified": bool,                 # exact root with the right itinerary
+    "margin": Null(NUMBER),           # grazing margin (exact admissibility check), null until known
+    "unknowns": {"*": NUM},           # the family's unknowns, named as in the paper
+    "asymptotic?": Null({"*": NUMBER}),  # the δ-expansion values, where one is generated
+    "digits?": int,                   # significant digits of the exact unknowns
+    "check?": str,                    # the itinerary check's note, in words
+    "t0?": NUMBER,                    # engine orbits: the strobe origin the events' t are measured from
+    "strobe?": [NUMBER],              # engine orbits: [y, y'] at t0
+}
+
+SILENT = {"exists": bool, "eps_max": NUMBER, "note?": str}
+
+#: A root of the gluing equations that the exact itinerary check refused (not an orbit).
+REFUSED = {"type": str, "phase": OneOf("in", "out"), "model": OneOf("impact", "pwl"), "reason": str, "message": str}
+
+LINE = {"event": str, "phase": str, "method?": str, "*": object}
+
+#: The command's own fields, after the envelope.
+COMMANDS = {
+    "silent": {"silent": SILENT},
+    "orbits": {"silent": SILENT, "orbits": [ORBIT], "digits": int, "refused": [REFUSED]},
+    "locate": {"event": str, "type": str, "family": str, "period": int, "phase": OneOf("in", "out"),
+               "free": OneOf("delta", "eps", "beta"), "value": NUMBER, "exact": str, "digits": int,
+               "asymptotic": Null(NUMBER), "in_regime": bool, "verified": bool, "check": str,
+               "reason?": Null(str), "orbit": ORBIT, "*": object},
+    "loci": {"family": str, "period": int, "plane": str, "lines": [LINE]},
+    "check": {"family": str, "type": str, "phase": str, "scaling": dict, "deltas": [NUMBER], "digits": int,
+              "rows": [dict], "exact": [dict]},
+    # design: the physical inputs under their own key (e.g. "physical"), (δ, ε, β, κ) under params.
+    "design": {"silent": SILENT, "orbits": [ORBIT], "*": object},
+    "compare": {"family": str, "period": int, "rows": [{"period": int, "phase": str, "pwl": Null(ORBIT),
+                                                       "impact": Null(ORBIT), "differences?": dict}],
+                "note?": str},
+    "errata": {"summary": {"*": int}, "rows": [{"equation": str, "printed": str, "derived": str,
+                                               "evidence": str, "verdict": str, "kind": str,
+                                               "disagrees": bool}]},
+    "orbit": {"digits": int, "orbit": ORBIT},
+    "simulate": {"attractor": str, "attractor_reason": str, "status": str,
+                 "final": {"t": NUMBER, "y": NUMBER, "dy": NUMBER},
+                 "events_total": int, "event_counts": {"*": int}, "classification": dict,
+                 "periods": NUMBER, "settled?": bool, "seed_orbit?": str, "matches_seed?": bool,
+                 "plot?": str, "orbit?": ORBIT},
+}
+
+ENVELOPE = {"command": str, "params": PARAMS, "model": Null(OneOf("impact", "pwl")), "warnings": [str]}
+
+
+def command_schema(command: str) -> dict:
+    """The full spec of one command's JSON: the envelope and its own fields."""
+    return {**ENVELOPE, **COMMANDS.get(command, {"*": object})}
+
+
+def validate(obj, spec=None, path="$") -> list[str]:
+    """Where ``obj`` departs from ``spec`` (default: its command's schema); [] if nowhere."""
+    if spec is None:
+        if not isinstance(obj, dict) or "command" not in obj:
+            return [f"{path}: not an object with a 'command' key"]
+        spec = command_schema(obj["command"])
+    errs = []
+    if isinstance(spec, Null):
+        return [] if obj is None else validate(obj, spec.spec, path)
+    if obj is None and spec is not object:
+        return [f"{path}: null"]
+    if spec is object:
+        return []
+    if isinstance(spec, OneOf):
+        return [] if obj in spec.values else [f"{path}: {obj!r} not one of {spec.values}"]
+    if spec == NUM:
+        if isinstance(obj, str):
+            try:
+                float(obj)
+            except ValueError:
+                return [f"{path}: {obj!r} is not a decimal string"]
+            return []
+        spec = NUMBER
+    if isinstance(spec, list):
+        if not isinstance(obj, list):
+            return [f"{path}: expected a list, got {type(obj).__name__}"]
+        for i, item in enumerate(obj):
+            errs += validate(item, spec[0], f"{path}[{i}]")
+        return errs
+    if isinstance(spec, dict):
+        if not isinstance(obj, dict):
+            return [f"{path}: expected an object, got {type(obj).__name__}"]
+        keys = {k.rstrip("?"): (k.endswith("?"), v) for k, v in spec.items() if k != "*"}
+        for k, (optional, _) in keys.items():
+            if k not in obj and not optional:
+                errs.append(f"{path}: missing key {k!r}")
+        for k, v in obj.items():
+            if k in keys:
+                errs += validate(v, keys[k][1], f"{path}.{k}")
+            elif "*" in spec:
+                errs += validate(v, spec["*"], f"{path}.{k}")
+            else:
+                errs.append(f"{path}: unexpected key {k!r}")
+        return errs
+    if spec is NUMBER or spec == NUMBER:
+        ok = isinstance(obj, NUMBER) and not isinstance(obj, bool)
+    elif spec is int:
+        ok = isinstance(obj, int) and not isinstance(obj, bool)
+    else:
+        ok = isinstance(obj, spec)
+    return [] if ok else [f"{path}: expected {getattr(spec, '__name__', spec)}, got {type(obj).__name__} {obj!r}"]
+
+
+# -- building it ------------------------------------------------------------------------
+
+def params_json(params) -> dict:
+    """{"delta", "eps", "beta", "kappa"} from a Params, a dict, or None (all null)."""
+    if params is None:
+        return {"delta": None, "eps": None, "beta": None, "kappa": None}
+    d = params if isinstance(params, dict) else params.as_dict()
+    out = {k: (None if d.get(k) is None else float(d[k])) for k in ("delta", "eps", "beta", "kappa")}
+    if d.get("r") is not None:
+        out["r"] = float(d["r"])
+    return out
+
+
+def model_of(params) -> str | None:
+    if params is None:
+        return None
+    d = params if isinstance(params, dict) else params.as_dict()
+    return "impact" if d.get("kappa") is None else "pwl"
+
+
+def envelope(command: str, params=None, *, model: str | None | type(...) = ..., warnings=None, **fields) -> dict:
+    """A command's JSON: the common head, then ``fields``.
+
+    ``params``: a :class:`~gearrattle.params.Params` (its regime warnings become
+    ``warnings`` unless given), a dict, or None. Any :class:`~gearrattle.orbits.Orbit`
+    in ``fields`` (also inside lists and dicts) is written as an :data:`ORBIT` object at
+    these params.
+    """
+    if warnings is None:
+        warnings = params.regime_warnings() if hasattr(params, "regime_warnings") else []
+    out = {"command": command, "params": params_json(params),
+           "model": model_of(params) if model is ... else model, "warnings": list(warnings)}
+    out.update({k: _orbits_to_json(v, params) for k, v in fields.items()})
+    return out
+
+
+def _orbits_to_json(v, params):
+    from .orbits import Orbit
+    if isinstance(v, Orbit):
+        return v.as_json(params)
+    if isinstance(v, list):
+        return [_orbits_to_json(x, params) for x in v]
+    if isinstance(v, dict):
+        return {k: _orbits_to_json(x, params) for k, x in v.items()}
+    return v
+
+
+def number(x, digits: int | None = None):
+    """A JSON value for ``x``: a float, or with ``digits`` > 17 a decimal string of that many digits."""
+    if digits is not None and digits > 17:
+        import mpmath
+        return fmt(x, digits)
+    return float(x)
+
+
+def fmt(x, digits: int) -> str:
+    """``x`` to ``digits`` significant digits (mpmath.nstr; exponent form below 1e-4)."""
+    import mpmath
+    # At the digits asked for: mpf(x) at the ambient 15 digits would round an exact root to
+    # float64 and nstr would pad that with wrong digits.
+    with mpmath.workdps(digits + 5):
+        return mpmath.nstr(mpmath.mpf(x), digits, min_fixed=-4, max_fixed=6)
+
+
+def events(fam, x: dict, m: int, params) -> list[dict]:
+    """The orbit's impacts (impacting model) or contacts (PWL), from its legs.
+
+    Impacting: each freeplay leg starts with an impact at the wall it leaves; ``v_in``
+    is |y'| at the end of the previous flight, ``v_out`` = |y'| leaving the wall.
+    PWL: each contact leg is one event; ``v_in`` = |y'| entering contact, ``v_out`` = |y'|
+    entering the next freeplay leg, ``duration`` = σ. ``t`` is the entry time, taken
+    modulo the period m (time from the strobe origin t = 0).
+    """
+    from .generated import model_numpy as flow_np
+    from .orbits import leg_data
+    legs = leg_data(fam, x, m, params)
+    out = []
+    n = len(legs)
+    for i, (reg, t0, y0, v0, dur) in enumerate(legs):
+        if fam.model == "impact":
+            _, tp, yp, vp, dp = legs[i - 1]
+            _, v_end = flow_np.freeplay_state(tp, dp, yp, vp, params.delta, params.eps)
+            ev = {"t": t0 % m, "wall": "+" if y0 > 0 else "-", "v_in": abs(float(v_end)), "v_out": abs(v0)}
+        elif reg.startswith("contact"):
+            v_next = legs[(i + 1) % n][3]
+            ev = {"t": t0 % m, "wall": "+" if reg == "contact_plus" else "-", "v_in": abs(v0),
+                  "v_out": abs(v_next), "duration": dur}
+        else:
+            continue
+        out.append({k: (float(v) if not isinstance(v, str) else v) for k, v in ev.items()})
+    return sorted(out, key=lambda e: e["t"])
+
+
+def finite_or_none(x):
+    return float(x) if x is not None and math.isfinite(x) else None

@@ -1,0 +1,97 @@
+"""Every command's --json follows the one schema of docs/json.md (gearrattle.schema)."""
+
+import json
+
+import pytest
+
+from gearrattle import cli, schema
+
+DESIGN = ["design", "--inertia", "0.01", "--damping", "1e-4", "--mesh-stiffness", "1e8", "--pitch-radius-mm", "50",
+          "--rpm", "1800", "--ecc-x-um", "5", "--ecc-y-um", "5", "--ecc-phase-deg", "60", "--backlash-mm", "1e-5",
+          "--no-sample"]
+
+#: One cheap invocation (or more) of every command that takes --json.
+CASES = {
+    "silent": [["silent", "--kappa", "1e8"], ["silent"]],
+    "orbits": [["orbits", "--m-max", "2"], ["orbits", "--m-max", "1", "--kappa", "1e8"],
+               ["orbits", "--m-max", "1", "--family", "P11", "--digits", "25"],
+               ["orbits", "--delta", "2e-3", "--eps", "1e-5", "--beta", "0.5", "--m-max", "1"]],  # none
+    "locate": [["locate", "--m", "1", "--event", "fold", "--delta", "5e-5", "--beta", "6e-4"]],
+    "loci": [["loci", "--m", "1"]],
+    "check": [["check", "--m", "1", "--deltas", "4e-3", "2e-3", "1e-3", "--digits", "20"]],
+    "design": [DESIGN + ["--m-max", "1"]],
+    "compare": [["compare", "--m", "1", "--family", "P11"], ["compare", "--m", "1"]],
+    "errata": [["errata"]],
+    "simulate": [["simulate", "--periods", "20"], ["simulate", "--periods", "5", "--kappa", "inf"]],
+    "orbit": [["orbit", "--period", "1", "--state", "5.164e-4", "1.9e-8"]],  # P(1,1,0) out-of-phase
+}
+
+
+def json_commands():
+    ap = cli.build_parser()
+    sub = next(a for a in ap._actions if a.__class__.__name__ == "_SubParsersAction")
+    return sorted(k for k, p in sub.choices.items() if any("--json" in a.option_strings for a in p._actions))
+
+
+def run_json(capsys, argv):
+    assert cli.main(argv + ["--json"]) == 0, argv
+    out = capsys.readouterr().out
+    return json.loads(out)  # standard JSON: json.loads rejects nothing, so check NaN below too
+
+
+def test_every_json_command_is_covered():
+    assert set(json_commands()) <= set(CASES), set(json_commands()) - set(CASES)
+
+
+@pytest.mark.parametrize("argv", [a for cases in CASES.values() for a in cases], ids=lambda a: " ".join(a[:3]))
+def test_command_follows_the_schema(capsys, argv):
+    d = run_json(capsys, argv)
+    if argv[0] == "design" and "command" not in d:
+        pytest.xfail("design is not yet on the common envelope (cli._envelope)")
+    assert d["command"] == argv[0]
+    errs = schema.validate(d)
+    assert not errs, "\n".join(errs[:20])
+    text = json.dumps(d)
+    assert "NaN" not in text and "Infinity" not in text
+    kappa = d["params"]["kappa"]
+    if d["model"] is not None and argv[0] not in ("check",):
+        assert d["model"] == ("impact" if kappa is None else "pwl")
+    for o in _orbits(d):
+        assert len(o["multipliers"]) == 2 and all(len(z) == 2 for z in o["multipliers"])
+        assert o["events"], o["type"]
+        assert all(0 <= e["t"] < o["period"] for e in o["events"])
+        assert ("duration" in o["events"][0]) == (o["model"] == "pwl")
+        walls = {e["wall"] for e in o["events"]}
+        assert walls == ({"+"} if o["type"].endswith(",0)") else {"+", "-"})
+
+
+def _orbits(d):
+    for o in d.get("orbits", []):
+        yield o
+    if isinstance(d.get("orbit"), dict):
+        yield d["orbit"]
+    for row in d.get("rows", []) if d["command"] == "compare" else []:
+        yield from (row[k] for k in ("pwl", "impact") if row[k])
+
+
+def test_events_read_alike_across_models(capsys):
+    """A P(1,1,1) orbit's events (walls, speeds) are the same words in both models, and agree
+    to O(1/√κ): the PWL v_in at +β is the impacting v_in there (section 7.2)."""
+    imp = run_json(capsys, ["orbits", "--m-max", "1", "--family", "P11"])["orbits"]
+    pwl = run_json(capsys, ["orbits", "--m-max", "1", "--family", "P11", "--kappa", "1e8"])["orbits"]
+    for a, b in zip(imp, pwl):
+        assert (a["type"], a["phase"]) == (b["type"], b["phase"])
+        for ea, eb in zip(a["events"], b["events"]):
+            assert ea["wall"] == eb["wall"]
+            assert eb["v_in"] == pytest.approx(ea["v_in"], rel=1e-2)
+            assert eb["t"] + eb["duration"] / 2 == pytest.approx(ea["t"], abs=1e-5)
+
+
+def test_validator_catches_departures():
+    good = schema.envelope("errata", None, summary={}, rows=[])
+    assert schema.validate(good) == []
+    assert schema.validate({**good, "extra": 1})
+    bad = dict(good)
+    del bad["warnings"]
+    assert any("warnings" in e for e in schema.validate(bad))
+    assert schema.validate({**good, "model": "impacting"})
