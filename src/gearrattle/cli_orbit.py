@@ -1,0 +1,86 @@
+"""``gearrattle orbit``: the exact orbit of any type through a strobe state (engine.py)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from .errors import GearRattleError
+from .params import FIG17
+
+_DESCRIPTION = """\
+Refine a strobe state (y, y') at time t0 into the exact periodic orbit of period N
+through it, whatever its type: simulate N forcing periods from the state, read the
+orbit type P(N,n+,n-) and the events (impacts, or PWL contacts) off the trajectory,
+solve the gluing equations of that itinerary by multiple shooting on the closed-form
+leg flows (mpmath, --digits digits), and verify the root with the exact itinerary
+check (section 5.2). The multipliers are the eigenvalues of the monodromy, flow
+Jacobians times impact saltation matrices (section 5.3); their product is
+exp(-N delta) r^(2n). A root that is not an orbit of its type is refused (exit 2,
+with the reason). Without --kappa the impacting model (as for `orbits`).
+
+A state on the attractor comes from `gearrattle simulate --settle --json` (its
+"final" t, y, dy); `simulate --settle --refine` does both steps at once."""
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    from .cli_args import HUGE, number, whole
+    from .simulation import M_MAX_MAX, T0_MAX, T0_WHY
+
+    p = subparsers.add_parser("orbit", help="the exact orbit of any type through a strobe state",
+                              description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--delta", type=number("--delta", hi=HUGE), default=FIG17["delta"], help="damping δ > 0 (default 5e-5)")
+    p.add_argument("--eps", type=number("--eps", hi=HUGE), default=FIG17["eps"], help="forcing ε > 0 (default 1e-4)")
+    p.add_argument("--beta", type=number("--beta", hi=HUGE), default=FIG17["beta"], help="half-backlash β > 0 (default 6e-4)")
+    p.add_argument("--kappa", type=number("--kappa", hi=HUGE), default=None,
+                   help="contact stiffness κ > δ²/8: the PWL model; omit for the impacting model")
+    p.add_argument("--r", type=number("--r", 0, hi=1), default=None,
+                   help="restitution in (0, 1] (impacting model only; default 1)")
+    p.add_argument("--period", type=whole("--period", 1, M_MAX_MAX), required=True,
+                   help=f"period N of the orbit in forcing periods, 1..{M_MAX_MAX}")
+    p.add_argument("--state", type=number("--state", -HUGE, strict=False, hi=HUGE), nargs=2, required=True,
+                   metavar=("Y", "V"), help="the strobe state (y, y') at t0 (impacting model: |y| ≤ β)")
+    p.add_argument("--t0", type=number("--t0", -T0_MAX, strict=False, hi=T0_MAX, why=T0_WHY), default=0.0,
+                   help="the strobe time of --state, in [-1e7, 1e7] (default 0)")
+    p.add_argument("--digits", type=whole("--digits", 15, 1000), default=30,
+                   help="digits of the exact solve, 15..1000 (default 30); in --json, N > 17 writes the "
+                        "unknowns as decimal strings")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(a) -> int:
+    from .cli import _envelope, _fmt_mult, _json_out
+    from .cli_args import fmt
+    from .engine import refine
+    from .params import Params
+
+    p = Params(a.delta, a.eps, a.beta, a.kappa)
+    if a.r is not None and p.kappa is not None:
+        raise GearRattleError(f"--r (restitution) applies to the impacting model only (omit --kappa); the PWL "
+                              f"contact model (κ = {fmt(p.kappa)}) has none")
+    y, v = a.state
+    if p.kappa is None and abs(y) > p.beta:
+        raise GearRattleError(f"--state Y must lie in [-β, β] = [{-p.beta:g}, {p.beta:g}] in the impacting model "
+                              f"(got {y:g})")
+    r = 1.0 if a.r is None else a.r
+    orb = refine(p, y, v, a.t0, a.period, r=r, digits=a.digits)
+    if a.json:
+        head = {**p.as_dict(), **({"r": r} if a.r is not None else {})}
+        _json_out(_envelope("orbit", head, warnings=p.regime_warnings(), digits=a.digits,
+                            orbit=orb.as_json(a.digits if a.digits > 17 else None)))
+        return 0
+    model = "impacting model" + (f", r = {r:g}" if a.r is not None else "") if p.kappa is None \
+        else f"PWL model, κ = {p.kappa:g}"
+    print(f"{orb.type}  ({model}; exact to {a.digits} digits, verified)  "
+          f"{'stable' if orb.stable else 'unstable'}")
+    print(f"  multipliers {_fmt_mult(orb.multipliers)}  (|λ₁λ₂| = e^(−Nδ)·r^(2n) = "
+          f"{math.exp(-orb.period * p.delta) * r ** (2 * len(orb.shooting.walls)):.10g})")
+    for e in orb.events():
+        extra = f"  contact {e.duration:.6g}" if e.duration is not None else ""
+        print(f"  t = {e.t:.12g}  wall {e.wall}β  |y'| in {e.v_in:.10g}  out {e.v_out:.10g}{extra}")
+    sy, sv = orb.strobe()
+    print(f"  strobe at t0 = {a.t0:g}: y = {float(sy):.17g}  y' = {float(sv):.17g}")
+    print(f"  {orb.admissibility.message}")
+    return 0
