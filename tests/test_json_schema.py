@@ -24,6 +24,9 @@ CASES = {
     "errata": [["errata"]],
     "simulate": [["simulate", "--periods", "20"], ["simulate", "--periods", "5", "--kappa", "inf"]],
     "orbit": [["orbit", "--period", "1", "--state", "5.164e-4", "1.9e-8"]],  # P(1,1,0) out-of-phase
+    # Through the period doubling of P(1,1,0) out (eq. 77, ε > 4πδ) onto P(2,2,0).
+    "continue": [["continue", "--delta", "1e-3", "--eps", "1e-2", "--beta", "1e-2", "--seed-orbit", "P(1,1,0) out",
+                  "--param", "eps", "--to", "0.0135", "--switch"]],
 }
 
 
