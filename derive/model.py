@@ -227,6 +227,13 @@ def build():
         mod.add(f"impact_saltation_{name}", [tin, vin, delta, eps], D,
                 f"Saltation matrix of the impact at y = {'+' if side > 0 else '−'}β, eqs. (49)-(52), row-major.")
         b.formula(f"impact saltation at y = {'+' if side > 0 else '-'}β", "D", D)
+        # Restitution r < 1 (eq. 50 generalised, y' ↦ −r y'): det D = r², so a period with
+        # n impacts has det = e^(−Nδ) r^(2n).
+        Dr, _ = impact_saltation(side, r)
+        mod.add(f"impact_saltation_{name}_r", [tin, vin, delta, eps, r], Dr,
+                f"Saltation matrix of the impact at y = {'+' if side > 0 else '−'}β with restitution r "
+                "(y' ↦ −r y'), eq. (49) with eq. (50) generalised, row-major.")
+        b.formula(f"impact saltation at y = {'+' if side > 0 else '-'}β, restitution r", "D_r", Dr)
     em = silent_eps_max()
     mod.add("silent_eps_max", [delta, kappa], em, "Largest ε with a permanent-contact solution, eq. (22).")
     em_inf = sp.limit(em, kappa, sp.oo)
@@ -279,4 +286,5 @@ def errata(tc, rc, em, em_inf):
     D, (tin, vin) = impact_saltation(1)
     rows.append(compare("(52)", P.eq52, D.subs({tin: P.t_in, vin: P.v_in}),
                         {**pt, P.t_in: sp.Rational(1, 10), P.v_in: sp.Rational(1, 100)}))
-    return rows
+    from . import audit  # the other equations and sentences of sections 2-5, and the definitions
+    return rows + audit.rows(pt)

@@ -273,6 +273,11 @@ def build() -> Build:
     mod.constants.update(FAMILY="P10", MODEL="pwl", UNKNOWNS=NAMES, ORDER=ORDER,
                          LEG_REGIMES=("contact_plus", "freeplay"), PHASES=("in", "out"),
                          SCALED_ARGS=("epsilon1", "beta1", "kappa1", "m"), PRINTED_ORDER=PRINTED_ORDER)
+    mod.describe(ITINERARY, "P({m},1,0)", "6.2", absent=PI.ABSENT, equivalence={
+        "speed jump": "O(δ³), eq. (104)",
+        "speed": "→ 0 as κ → ∞, eq. (105); O(δ²) at κ = κ₁/δ²",
+        "mid-contact": "O(δ²), eqs. (106)-(107)",
+        "duration": "→ 0 as κ → ∞, eq. (108); π/√(2κ) = {sigma0} to leading order"})
     b.heading("P(m,1,0), PWL contact model (section 6.2)")
     R = ITINERARY.residuals
     X = list(UNKNOWNS)
@@ -563,7 +568,8 @@ def errata(ex, cs, s0, cg, R, J, Mono, det, imp, pd_eps1, fold_eps1, phi0_f, eps
     rows.append(order_claim("(105)", "v_a, v_b → 2πδm as κ → ∞",
                             "every δ-coefficient of v_a − 2πδm, v_b − 2πδm → 0 as κ₁ → ∞; "
                             f"v_a − 2πδm ≈ κ^(−1/2)({sp.sstr(sum(c * delta**(k - 1) for k, c in enumerate(rv['va_minus_impact'])))})",
-                            "derived by κ₁ = u⁻², series in u; rate κ^(−1/2) at fixed δ fitted in tests/test_p10_pwl.py",
+                            "derived by κ₁ = u⁻², series in u; rate κ^(−1/2) at fixed δ fitted in "
+                            "tests/test_p10_pwl.py::test_equivalence_with_impacting_model",
                             "agrees"))
     mid = {ph: sum(ex[ph]["_d"]["midcontact"][k] * delta**k for k in range(PRINTED_ORDER + 1)).subs(back)
            for ph in ("in", "out")}
@@ -602,13 +608,14 @@ def errata(ex, cs, s0, cg, R, J, Mono, det, imp, pd_eps1, fold_eps1, phi0_f, eps
     ptA = {**ptc, sigma: sp.Rational(7, 10000)}
     rows.append(compare("6.2.2 A₂ = Φ₁(m − σ)Φ₂(σ)", P.eq_A2, Mono, ptA,
                         note="printed Φ₁ (45) and Φ₂ (47)-(48) against the itinerary builder's product"))
-    rows.append(compare("6.2.3 (1) det A₂", P.eq_detA2, det, ptA))
+    rows.append(compare("6.2.3 case 1: det A₂", P.eq_detA2, det, ptA))
     T0 = {ph: ex[ph]["_trace"][0] for ph in ("in", "out")}
     rows.append(order_claim("6.2.2 stability", "out-of-phase stable, in-phase unstable (numerically)",
                             f"tr A₂ = {sp.sstr(T0['in'])} + O(δ) (in), {sp.sstr(T0['out'])} + O(δ) (out); det = e^(−δm)",
                             "in-phase: tr > 2 for ε₁ > 0, a real multiplier > 1; out-of-phase: |tr| < 2 for "
                             "0 < ε₁ < 4π, a complex pair of modulus e^(−δm/2); same leading traces as (72); "
-                            "iteration of the exact flow in tests/test_p10_pwl.py", "agrees"))
+                            "iteration of the exact flow in tests/test_p10_pwl.py::test_in_phase_orbit_is_unstable_by_iteration "
+                            "and ::test_out_of_phase_orbit_is_stable_by_iteration", "agrees"))
     for phase in ("in", "out"):
         for parity, (betas, diff) in sorted(ex[phase]["_graze"].items()):
             rows.append(order_claim(
@@ -620,10 +627,10 @@ def errata(ex, cs, s0, cg, R, J, Mono, det, imp, pd_eps1, fold_eps1, phi0_f, eps
                 "δ-expansion of the freeplay turning point on the PWL orbit (derive/p10_pwl.py "
                 "minimum_displacement) against the impacting (69)-(71) as derived",
                 "agrees"))
-    rows.append(order_claim("6.2.3 (2)", "multiplier −1 only at ε = 4πδ",
+    rows.append(order_claim("6.2.3 case 2", "multiplier −1 only at ε = 4πδ",
                             f"leading tr + 2 = 0 at ε₁ ∈ {pd_eps1['out']} (out), {pd_eps1['in']} (in)",
                             "from the derived trace series", "agrees" if pd_eps1["out"] == [4 * pi] else "differs"))
-    rows.append(order_claim("6.2.3 (3)", "no multiplier +1 with ε ~ δ",
+    rows.append(order_claim("6.2.3 case 3", "no multiplier +1 with ε ~ δ",
                             f"leading tr − 2 = 0 at ε₁ ∈ {fold_eps1['in']} (in), {fold_eps1['out']} (out)",
                             "from the derived trace series", "agrees" if not any(fold_eps1.values()) else "differs"))
     ptf = {delta: sp.Rational(1, 1000), eps: sp.Rational(3, 100000), m: 2}
@@ -632,4 +639,31 @@ def errata(ex, cs, s0, cg, R, J, Mono, det, imp, pd_eps1, fold_eps1, phi0_f, eps
     rows.append(compare("(110)", P.eq110, eps2_fold[0] * delta**2, ptf,
                         note=f"derived: the leading term of tr A₂ − 1 − det A₂ on the ε ~ δ² branch is "
                              f"{sp.sstr(fold_lead)}, zero at φ₀ = 1/4 where ε₂(φ₀) is least"))
+    rows += _audit_rows(cs, R, ptc, P)
+    return rows
+
+
+def _audit_rows(cs, R, ptc, P):
+    """Rows for (82)-(84), (92)-(93) and the σ ansatz of 6.2.1, which the rows above leave out."""
+    yf = sp.Function("y")(M.t)
+    plain = lambda e: e.subs(yf.diff(M.t, 2), P.Y2).subs(yf.diff(M.t), P.Y1).subs(yf, P.Y0)
+    pty = {**ptc, M.t: sp.Rational(3, 10), P.Y0: sp.Rational(4, 1000), P.Y1: sp.Rational(1, 3), P.Y2: 5}
+    rows = [compare("(82)", P.eq15, plain(M.regime_ode("contact_plus")), pty, note="(15) restated")]
+    # (83)-(84), (92)-(93): the end states of the two legs against the next entry states.
+    for lbl, leg, nxt in (("(83)-(84)", 0, (beta, -vb)), ("(92)-(93)", 1, (beta, va))):
+        printed = ITINERARY.leg_state(leg) - sp.Matrix(nxt)
+        rows.append(compare(lbl, printed, sp.Matrix(R[2 * leg:2 * leg + 2]), ptc,
+                            note=f"leg {leg} of derive/p10_pwl.py ITINERARY ({ITINERARY.legs[leg].regime}) ends in "
+                                 f"y = {sp.sstr(nxt[0])}, y' = {sp.sstr(nxt[1])}: the builder's residuals"))
+        rows[-1].printed = f"$y = {sp.latex(nxt[0])},\\ y' = {sp.latex(nxt[1])}$ at the end of leg {leg}"
+        rows[-1].derived = "builder residuals of `Itinerary`"
+    # 6.2.1: "σ = π/√(2κ + σ₂δ²)" against the derived σ = π/√(2κ) + σ₂δ² + … of (99).
+    gap = sp.series(P.eq_sigma_ansatz.subs(kappa, kappa1 / delta**2) - pi * delta / sp.sqrt(2 * kappa1), delta, 0, 7)
+    low = sp.Poly(gap.removeO(), delta).monoms()[-1][0]
+    s2 = sp.factor(cs["in"]["sigma"][2])
+    rows.append(order_claim("6.2.1 prose: σ = π/√(2κ + σ₂δ²)", "σ = π/√(2κ + σ₂δ²) (the ansatz for σ)",
+                            f"derived σ = π/√(2κ) + σ₂δ² + O(δ³) with σ₂ = {sp.sstr(s2)} (in-phase; (99))",
+                            f"with κ = κ₁/δ², π/√(2κ + σ₂δ²) − π/√(2κ) starts at δ^{low} (sympy series): it cannot "
+                            f"carry the O(δ²) term of (99) for an O(1) σ₂",
+                            "typo: read σ = π/√(2κ) + σ₂δ² (as (99) has)" if low > 2 else "agrees"))
     return rows

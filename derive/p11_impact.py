@@ -21,7 +21,7 @@ import sympy as sp
 from . import model as M
 from .build import Build
 from .emit import Module
-from .errata import compare, order_claim
+from .errata import compare, order_claim, slope
 from .itinerary import Itinerary, Leg
 from .series import Ansatz, Series, expand, solve_orders
 from .stable import cancellation_free
@@ -328,6 +328,7 @@ def build() -> Build:
                          LEG_REGIMES=("freeplay", "freeplay"), PHASES=("in", "out"),
                          SCALED_ARGS=("epsilon1", "beta1", "m"), PARITY_SPLIT=True,
                          SCALED2_ARGS=("epsilon2", "beta1", "m"))
+    mod.describe(ITINERARY, "P({m},1,1)", "7.1")
     X = list(UNKNOWNS)
     R = [_reduce(r) for r in ITINERARY.residuals]
     b.heading("P(m,1,1), impacting model (section 7.1)")
@@ -465,7 +466,7 @@ def errata(ex, Mono, lines, graze, e2):
         "O(δ³): every δ² coefficient vanishes, in all four cases",
         f"40-digit findroot of (116) at δ = 10⁻³ … 1.25·10⁻⁴, ε₁ = 3, β₁ = 2, m = 3 (odd) / 2 (even): "
         f"smallest fitted slope of the printed truncations {worst:.2f} "
-        f"(tests/test_p11_impact.py fits m = 1…4)", "printed order is pessimistic"))
+        f"(tests/test_p11_impact.py fits m = 1…4)", "agrees to the stated order (pessimistic: the remainder is O(δ³))"))
     for i, key in enumerate((("in", "odd"), ("in", "even"), ("out", "odd"), ("out", "even"))):
         rows.append(compare(f"({133 + i}) {_PHASE[key[0]]}, m {key[1]}", P.eq133_136[key],
                             _scaled_back(graze[key][0], 1), pts[key[1]],
@@ -512,16 +513,10 @@ def errata(ex, Mono, lines, graze, e2):
             if len(pr) != len(der):
                 verdict = "; ".join(["incomplete: the trivial root ε = 0 is not printed"] + ([verdict] if verdict else []))
                 pr = [sp.Integer(0)] + list(pr)  # compared with it added
-            rows.append(compare(f"{eqs} {_PHASE[key[0]]}, m {key[1]}", sp.Matrix(srt(pr)), sp.Matrix(srt(der)), pt,
+            rows.append(compare(f"({_EQNO[kind, key[0], key[1]]}) {_PHASE[key[0]]}, m {key[1]}",
+                                sp.Matrix(srt(pr)), sp.Matrix(srt(der)), pt,
                                 verdict=verdict, note=note))
             rows[-1].printed = f"${sp.latex(sp.Matrix(srt(shown)))}$"
-    rows.append(order_claim(
-        "(142)-(145) remainder", "leading-order lines ε = ε₁(β₁)δ",
-        "|ε_exact − ε_line| = O(δ³) at fixed β₁ (one order better than the O(δ²) the leading-order "
-        "derivation guarantees)",
-        "exact −1 loci by findroot on (116) + pd_condition = 0, 40 digits, δ = 10⁻³ … 1.25·10⁻⁴: fitted "
-        "slope 3.00 for in-phase m = 1, 2, 3 and out-of-phase m = 2, 4 "
-        "(tests/test_p11_impact.py::test_period_doubling_line)", "printed order is pessimistic"))
     dens = {k: sp.denom(sp.factor(ex[k]["phi"][1])) for k in lines}
     hits = all(sp.simplify(dens[k].subs(eps1, r)) == 0 for k in lines for r in lines[k]["fold"])
     assert hits
@@ -533,4 +528,207 @@ def errata(ex, Mono, lines, graze, e2):
         "symbolic, all four cases: every +1 root ε₁ makes the denominator of φ₁ vanish ("
         + "; ".join(f"{_PHASE[k[0]]} m {k[1]}: {sp.sstr(dens[k])}" for k in sorted(dens)) + ")",
         "agrees (consistent)"))
+    return rows + _audit_rows(ex, Mono, lines, graze, e2, pts, P)
+
+
+_EQNO = {("pd", "in", "odd"): 142, ("pd", "in", "even"): 143, ("pd", "out", "odd"): 144, ("pd", "out", "even"): 145,
+         ("fold", "in", "odd"): 146, ("fold", "in", "even"): 147, ("fold", "out", "odd"): 148,
+         ("fold", "out", "even"): 149}
+
+
+def _seed(ex, key, d, e, b):
+    """The derived expansion of the orbit at (δ, ε, β) as a findroot seed."""
+    sub = {eps1: e / d, beta1: b / d, m: _M_OF[key[1]]}
+    return [sum(sp.N(c.subs(sub), 45) * d**k for k, c in enumerate(ex[key][x.name])) for x in UNKNOWNS]
+
+
+_M_OF = {"odd": 1, "even": 2}
+
+
+@lru_cache(maxsize=None)
+def _pd_fn():
+    Mo = monodromy()
+    return sp.lambdify([*UNKNOWNS, *PARAMS], Mo.trace() + 1 + Mo.det(), "mpmath")
+
+
+def _exact_event(ex, key, kind, mv, u=None, b=None, d=None, e_guess=None):
+    """40-digit (x, ε) on the exact locus ``kind`` ('pd': multiplier −1; 'graze': v₂ = 0).
+
+    Either on the line 4πδ − ε = u at backlash b (δ follows ε), or at fixed δ = d, β = b.
+    """
+    import mpmath as mp
+    f = _numeric_residuals()
+    cond = _pd_fn() if kind == "pd" else (lambda *z: z[3])
+    with mp.workdps(40):
+        dl = (lambda e: (u + e) / (4 * mp.pi)) if u is not None else (lambda e: d)
+        e0 = mp.mpf(e_guess)
+        seed = [mp.mpf(str(x)) for x in _seed(ex, key, dl(e0), e0, b)]
+        x0 = list(_root(dl(e0), e0, b, mv, seed))
+        F = lambda *z: list(f(*z[:4], dl(z[4]), z[4], b, mv)) + [cond(*z[:4], dl(z[4]), z[4], b, mv)]
+        z = mp.findroot(F, x0 + [e0], tol=mp.mpf(10) ** -35)
+        return [+z[i] for i in range(5)]
+
+
+def _audit_rows(ex, Mono, lines, graze, e2, pts, P):
+    """Rows for (111)-(115), the sentences of 7.1.3 and the captions of Figs. 13-15, 17."""
+    import mpmath as mp
+    rows = []
+    la, lb = ITINERARY.legs
+    pt = {**pts["odd"], phi: sp.Rational(1, 10), psi: sp.Rational(17, 10), v1: sp.Rational(1, 50),
+          v2: sp.Rational(1, 70)}
+    rows.append(compare("(111)", sp.Matrix([phi, psi, psi, phi + m]),
+                        sp.Matrix([la.start, ITINERARY.end(0), lb.start, ITINERARY.end(1)]), pt,
+                        note="leg a on (φ, ψ), leg b on (ψ, φ + m): start and end of the two freeplay legs of "
+                             "derive/p11_impact.py ITINERARY"))
+    rows.append(compare("(112)-(113)", sp.Matrix([beta, -v1]), sp.Matrix([la.y, la.v]), pt,
+                        note="entry state of leg a"))
+    rows.append(compare("(114)-(115)", sp.Matrix([-beta, v2]), sp.Matrix([lb.y, lb.v]), pt,
+                        note="entry state of leg b"))
+    # The remark after (142): two (positive) solutions iff 4β/(m²π) > δ.
+    pos = [sp.solve(sp.Eq(r_, 0), beta1) for r_ in lines[("in", "odd")]["pd"]]
+    thr = [b_[0] for b_ in pos if b_]
+    rows.append(order_claim("7.1.3 remark after (142)", "(142) has two solutions if 4β/(m²π) > δ",
+                            f"the roots {', '.join(sp.sstr(r_) for r_ in lines[('in', 'odd')]['pd'])} (ε₁, β = β₁δ) "
+                            f"are both positive iff β₁ > {', '.join(sp.sstr(x) for x in thr)}",
+                            "derived −1 lines (142); the (142) row says which root meets the region of interest",
+                            "agrees" if thr and all(sp.simplify(x - m**2 * pi / 4) == 0 for x in thr) else "differs"))
+    # 7.1.3 case 1: det A₃ = e^{−δm}.
+    rows.append(compare("7.1.3 case 1: det A₃", sp.exp(-delta * m), sp.powsimp(Mono.det()), pt,
+                        note="no complex pair on the unit circle: λ₁λ₂ = e^{−δm} < 1"))
+    # "Provided that 4πδ − ε < 16β", the organising points, the grazing by parity.
+    uu = sp.Symbol("u", positive=True)
+    on_line = {delta: (uu + eps) / (4 * pi)}
+    gb = {key: sp.expand(graze[key][0].subs(eps1, eps / delta) * delta) for key in graze}
+    thr_u = {key: sp.factor(sp.solve(gb[key].subs(on_line).subs(eps, 0) - beta, uu)[0]) for key in gb}
+    same = all(sp.simplify(x - 16 * beta / m**2) == 0 for x in thr_u.values())
+    rows.append(order_claim("7.1.3 prose: 'provided that 4πδ − ε < 16β'",
+                            "on lines 4πδ − ε = const < 16β the P(m,1,1) pair is born, then bifurcates",
+                            f"with ε → 0 on the line the grazing lines (133)-(136) need 4πδ − ε < "
+                            f"{sp.sstr(thr_u[('in', 'odd')])}{'' if same else ' (cases differ)'}",
+                            "derived (133)-(136) at δ = (u + ε)/(4π), solved for u at ε = 0",
+                            "incomplete: 16β is the m = 1 threshold; period m needs 4πδ − ε < 16β/m²"))
+    d0 = {key: sp.solve(gb[key].subs(eps, 0) - beta, delta)[0] for key in gb}
+    rows.append(compare("7.1.3 prose: grazing lines meet at (ε, δ) = (0, 16β/m²)", 16 * beta / m**2,
+                        d0[("in", "odd")], pts["odd"], verdict="typo: (ε, 4πδ − ε) = (0, 16β/m²), i.e. δ = 4β/(πm²)",
+                        note=f"derived (133)-(136) at ε = 0: δ = {', '.join(sorted({sp.sstr(x) for x in d0.values()}))} "
+                             "for all four cases; 4πδ − ε there is 16β/m², the ordinate of Figs. 13-14"))
+    dif = {p_: sp.simplify(gb[("in", p_)] - gb[("out", p_)]) for p_ in ("odd", "even")}
+    rows.append(order_claim("7.1.3 prose: unstable orbits graze 'separately (for m even) or together (for m odd)'",
+                            "separately for m even, together for m odd",
+                            f"β_graze(in) − β_graze(out) = {sp.sstr(dif['odd'])} (m odd), {sp.sstr(dif['even'])} (m even), "
+                            "and the δ² coefficient of v₂ vanishes in all cases",
+                            "derived (133)-(136); Figs. 13-14 have it the right way round",
+                            "typo: parities swapped: separately for m odd, together for m even"
+                            if dif["even"] == 0 and dif["odd"] != 0 else "agrees"))
+    e2min = {p_: e2[p_]["eps2_min"] for p_ in ("odd", "even")}
+    rows.append(order_claim("7.1.3 prose: 'they are all born when ε ~ δ²'", "the cyclic folds lie at ε ~ δ²",
+                            f"derived folds (139)-(140) with β = β₁δ: ε = δ²·({sp.sstr(e2min['odd'])}) (m odd), "
+                            f"δ²·({sp.sstr(e2min['even'])}) (m even)", "derived (138)-(140)",
+                            "agrees" if not any(x.has(delta) for x in e2min.values()) else "differs"))
+    # Figs. 13-14: the order of the bifurcations along 4πδ − ε = u, leading order and exact.
+    T = trace_series()
+    T0 = {key: sp.lambdify([eps1, beta1, m], T[key][0][0], "mpmath") for key in T}
+    fold_f = {p_: sp.lambdify([beta1, m], e2min[p_], "mpmath") for p_ in e2min}
+    graze_f = {key: sp.lambdify([eps1, m], graze[key][0], "mpmath") for key in graze}
+    v21_f = {key: sp.lambdify([eps1, beta1, m], ex[key]["v2"][1], "mpmath") for key in ex}
+    bv = mp.mpf(6) / 10000
+    fmt = lambda x: mp.nstr(x, 6)
+    seqs = {}
+    for par, mv, uv in (("odd", 1, mp.mpf(48) / 10000), ("even", 2, 8 * bv / 4)):
+        with mp.workdps(30):
+            dl = lambda e: (uv + e) / (4 * mp.pi)
+            ef = mp.findroot(lambda e: fold_f[par](bv / dl(e), mv) * dl(e) ** 2 - e, 1e-6)
+            probe = 2 * ef  # just after the fold: which phase is stable?
+            stab = {ph: abs(T0[(ph, par)](probe / dl(probe), bv / dl(probe), mv)) < 2 for ph in ("in", "out")}
+            st = [ph for ph in stab if stab[ph]]
+            lead = {}
+            for ph in ("in", "out"):
+                lead["graze", ph] = mp.findroot(lambda e: graze_f[(ph, par)](e / dl(e), mv) * dl(e) - bv, 1e-3)
+            pdl = [r_ for r_ in lines[(st[0], par)]["pd"]] if len(st) == 1 else []
+            pd_lead = []
+            for r_ in pdl:
+                fr = sp.lambdify([beta1, m], r_, "mpmath")
+                try:
+                    z = mp.findroot(lambda e: fr(bv / dl(e), mv) * dl(e) - e, 1e-3)
+                except (ValueError, ZeroDivisionError):
+                    continue
+                if 0 < z < lead["graze", st[0]]:  # while the stable orbit still exists (v₂ > 0)
+                    pd_lead.append(z)
+        ex_g = {ph: _exact_event(ex, (ph, par), "graze", mv, u=uv, b=bv, e_guess=lead["graze", ph])[4] for ph in ("in", "out")}
+        ex_pd = [_exact_event(ex, (st[0], par), "pd", mv, u=uv, b=bv, e_guess=z)[4] for z in pd_lead]
+        seqs[par] = dict(m=mv, u=uv, fold=ef, stable=st, lead=lead, pd_lead=pd_lead, ex_g=ex_g, ex_pd=ex_pd)
+    o = seqs["odd"]
+    unst = [ph for ph in ("in", "out") if ph not in o["stable"]]
+    first = min(("in", "out"), key=lambda ph: o["ex_g"][ph])
+    evid = (f"β = 6e-4, m = 1, on 4πδ − ε = {fmt(o['u'])}: fold (139) at ε = {fmt(o['fold'])}; stable just after it: "
+            f"{'/'.join(o['stable'])}-phase (leading |tr A₃| < 2); its period doubling (142) at ε = "
+            f"{', '.join(fmt(x) for x in o['pd_lead'])} (leading order), {', '.join(fmt(x) for x in o['ex_pd'])} (exact); "
+            f"grazing (v₂ = 0): in-phase ε = {fmt(o['lead']['graze', 'in'])} (leading), {fmt(o['ex_g']['in'])} (exact), "
+            f"out-of-phase ε = {fmt(o['lead']['graze', 'out'])} (leading), {fmt(o['ex_g']['out'])} (exact); exact roots: "
+            "findroot of (116) plus the event condition at 40 digits")
+    ok13 = o["stable"] == ["in"] and first == "in"
+    rows.append(order_claim("Fig. 13 caption: the period-doubled orbit grazes before the original unstable one",
+                            "cyclic fold; period doubling of the stable orbit; that orbit grazes y = −β before the "
+                            "original unstable one",
+                            f"the original unstable ({'/'.join(unst)}-phase) orbit grazes first, at ε = {fmt(o['ex_g'][first])}; "
+                            f"the period-doubled ({'/'.join(o['stable'])}-phase) one later" if first != o["stable"][0]
+                            else "as printed", evid,
+                            "agrees" if ok13 else "differs: the out-of-phase (unstable) orbit grazes first"))
+    ev = seqs["even"]
+    rows.append(order_claim("Fig. 14 caption: fold, period doubling, then simultaneous grazing (m even)",
+                            "cyclic fold; period doubling of the stable orbit; both graze together (to O(δ²))",
+                            f"leading-order grazing lines of the two phases coincide ({sp.sstr(dif['even'])} apart); exact "
+                            f"grazing ε differ by {fmt(abs(ev['ex_g']['in'] - ev['ex_g']['out']))}",
+                            f"β = 6e-4, m = 2, on 4πδ − ε = {fmt(ev['u'])}: fold at ε = {fmt(ev['fold'])}; stable: "
+                            f"{'/'.join(ev['stable'])}-phase; period doubling at ε = {', '.join(fmt(x) for x in ev['ex_pd'])} (exact); "
+                            f"grazing at ε = {fmt(ev['ex_g']['in'])} (in), {fmt(ev['ex_g']['out'])} (out), exact",
+                            "agrees" if dif["even"] == 0 and ev["ex_pd"] and max(ev["ex_pd"]) < min(ev["ex_g"].values())
+                            else "differs"))
+    # Figs. 15 and 17: count the stable P(m,1,1) by the leading-order conditions.
+    def stable_p11(d, e, b, mmax=12):
+        out = []
+        for mv in range(1, mmax + 1):
+            par = "odd" if mv % 2 else "even"
+            fold_ok = fold_f[par](b / d, mv) * d**2 < e
+            for ph in ("in", "out"):
+                v2ok = v21_f[(ph, par)](e / d, b / d, mv) > 0
+                if fold_ok and v2ok and abs(T0[(ph, par)](e / d, b / d, mv)) < 2:
+                    out.append((mv, ph))
+        return out
+    fig17 = stable_p11(mp.mpf(5) / 100000, mp.mpf(1) / 10000, bv)
+    ms17 = sorted({x[0] for x in fig17})
+    rows.append(order_claim("Fig. 17 caption: stable P(m,1,1) for m = 1, 2, 3",
+                            "coexisting stable P(m,1,1) for m = 1, 2, 3 at δ = 5e-5, ε = 1e-4, β = 6e-4",
+                            f"stable P(m,1,1): {', '.join(f'm = {a} {b}-phase' for a, b in fig17)}",
+                            "derived leading-order existence ((133)-(136), (139)-(140)) and |tr A₃| < 2 (m ≤ 12 tried)",
+                            "agrees" if ms17 == [1, 2, 3] else "differs"))
+    ray = [mp.mpf(x) for x in ("4e-3", "2e-3", "1e-3", "5e-4", "2.5e-4")]
+    counts = [len([s_ for s_ in stable_p11((x + x) / (4 * mp.pi), x, bv, 4)]) for x in ray]
+    folds = [fold_f["odd" if mv % 2 else "even"](bv / (16 * bv / mv**2 / (4 * mp.pi)), mv)
+             * (16 * bv / mv**2 / (4 * mp.pi)) ** 2 for mv in (1, 2, 3, 4)]
+    rows.append(order_claim("Fig. 15 caption: more stable solutions towards the origin; folds too close to the axis",
+                            "the number of stable solutions (m = 1…4, β = 6e-4) increases towards the origin",
+                            f"stable P(m,1,1), m ≤ 4, at (ε, 4πδ − ε) = (x, x), x = "
+                            f"{', '.join(fmt(x) for x in ray)}: {counts}; the folds at 4πδ − ε = 16β/m² lie at ε = "
+                            f"{', '.join(fmt(x) for x in folds)} (m = 1…4)",
+                            "derived leading-order existence and |tr A₃| < 2",
+                            "agrees" if counts == sorted(counts) and counts[-1] > counts[0] else "differs"))
+    # (142)-(145) remainder: the exact −1 locus at β = β₁δ against the leading-order line.
+    fits = {}
+    for mv in (1, 2):
+        par = "odd" if mv % 2 else "even"
+        b1 = 4 * mv * mv
+        e1 = max(float(sp.N(r_.subs({beta1: b1, m: mv}))) for r_ in lines[("in", par)]["pd"])
+        ds = [mp.mpf(x) for x in ("1e-3", "5e-4", "2.5e-4", "1.25e-4")]
+        gaps = [_exact_event(ex, ("in", par), "pd", mv, b=b1 * d, d=d, e_guess=e1 * d)[4] - e1 * d for d in ds]
+        fits[mv] = slope(ds, gaps)
+    rows.append(order_claim(
+        "(142)-(145) remainder", "leading-order lines ε = ε₁(β₁)δ",
+        "|ε_exact − ε_line| = O(δ³) at fixed β₁ (one order better than the O(δ²) the leading-order derivation "
+        "guarantees)",
+        "exact −1 loci by findroot on (116) + pd_condition = 0, 40 digits, β₁ = 4m², δ = 10⁻³ … 1.25·10⁻⁴: fitted "
+        "orders " + ", ".join(f"{fits[mv]:.2f} (in-phase m = {mv})" for mv in sorted(fits))
+        + "; tests/test_p11_impact.py::test_period_doubling_line covers m = 1…4",
+        "agrees to the stated order (pessimistic: the remainder is O(δ³))"
+        if all(abs(x - 3) < 0.3 for x in fits.values()) else "differs"))
     return rows

@@ -34,7 +34,7 @@ from . import p11_impact as PI
 from . import paper as P
 from .build import Build
 from .emit import Module
-from .errata import compare
+from .errata import compare, not_checkable
 from .itinerary import Itinerary, Leg
 from .series import Ansatz, Series, expand, solve_orders
 from .stable import cancellation_free
@@ -179,6 +179,11 @@ def build() -> Build:
                          LEG_REGIMES=tuple(leg.regime for leg in ITINERARY.legs), PHASES=("in", "out"),
                          SCALED_ARGS=tuple(x.name for x in SCALED), PARITY_SPLIT=True,
                          SCALED2_ARGS=("epsilon2", "beta1", "kappa1", "m"))
+    mod.describe(ITINERARY, "P({m},1,1)", "7.2", equivalence={
+        "speed jump": "small: entry ≈ exit speed, as (104)",
+        "speed": "→ 0 as κ → ∞: same orbit at leading order (section 7.2.1)",
+        "mid-contact": "→ 0: the impact is mid-contact, as (106)-(107)",
+        "duration": "π/√(2κ) = {sigma0} to leading order, eq. (34)"})
     b.heading("P(m,1,1), PWL contact model (section 7.2)")
     R = ITINERARY.residuals
     X = list(UNKNOWNS)
@@ -308,4 +313,29 @@ def errata(Mono, Phi1, Phi2):
     rows[0].derived = "$\\Phi_1(\\phi+m-\\psi-\\sigma_2)\\Phi_2(\\sigma_2)\\Phi_1(\\psi-\\phi-\\sigma_1)\\Phi_2(\\sigma_1)$"
     rows[1].printed = rows[0].derived
     rows[1].derived = "`Itinerary.monodromy`"
+    return rows + _audit_rows(pt)
+
+
+def _audit_rows(pt):
+    """(150), the stability sentence of 7.2.2 and the permanent-contact part of Fig. 17's caption."""
+    from .errata import order_claim
+    legs = ITINERARY.legs
+    printed = sp.Matrix([phi, phi + sigma1, psi, psi + sigma2, phi + m])
+    derived = sp.Matrix([legs[0].start, legs[1].start, legs[2].start, legs[3].start, ITINERARY.end(3)])
+    rows = [compare("(150)", printed, derived, pt,
+                    note="leg start times of derive/p11_pwl.py ITINERARY, regimes "
+                         + ", ".join(f"{leg.regime} from y = {sp.sstr(leg.y)}" for leg in legs)
+                         + " — the four parts y_a…y_d as printed")]
+    rows.append(not_checkable("7.2.2 prose: 'the same stability results … are still valid'",
+                              "numerical simulations show the PWL stability equals the impacting one",
+                              "a numerical claim; tests/test_p11_pwl.py::test_stability_matches_the_impacting_model "
+                              "compares the multipliers of (152) corrected with those of (141)", "numerical claim"))
+    # Fig. 17: the permanent contact solution, "a sinusoid of amplitude ε/(2κ) centred at y = β + 2πδ/κ".
+    p17 = {delta: sp.Rational(1, 20000), eps: sp.Rational(1, 10000), beta: sp.Rational(6, 10000), kappa: 10**8}
+    amp, off = M.silent_amplitude(), M.silent_offset()
+    rows.append(compare("Fig. 17 caption: silent solution amplitude ε/(2κ)", eps / (2 * kappa), amp, p17,
+                        verdict="agrees to leading order",
+                        note=f"derived amplitude (21) {sp.sstr(amp)} = ε/(2κ)(1 + O(1/κ)); its mean is β + "
+                             f"{sp.sstr(off)} as printed; it exists at Fig. 17's point: ε = 1e-4 < (22) = "
+                             f"{sp.sstr(sp.N(M.silent_eps_max().subs(p17), 6))}"))
     return rows

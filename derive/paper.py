@@ -255,3 +255,81 @@ def eq152(Phi1, Phi2, phi_, psi_, sigma1_, sigma2_):
     """(152) as printed: Φ₁(φ+m−ψ)Φ₂(σ₂)Φ₁(ψ−φ)Φ₂(σ₁), with Φ₁(s), Φ₂(s) given in s."""
     s = sp.Symbol("s", real=True)
     return Phi1.subs(s, phi_ + m - psi_) * Phi2.subs(s, sigma2_) * Phi1.subs(s, psi_ - phi_) * Phi2.subs(s, sigma1_)
+
+# == sections 2-5 and the remaining numbered equations (the audit of every equation) =====
+# Physical symbols of section 2: inertia I, damping c, pitch radius r, stiffness k, drive
+# torque T̄, shaft angles' derivatives as plain symbols (θ̇ → thX1, θ̈ → thX2, …).
+I_, c_, r_, k_, Tbar = sp.symbols("I c r k Tbar", positive=True)
+thX1, thX2, thY1, thY2, b_ = sp.symbols("thX1 thX2 thY1 thY2 b", real=True)
+Y0, Y1, Y2, E1, E2, Bv = sp.symbols("Y0 Y1 Y2 E1 E2 B", real=True)  # y, y', y'', e', e'', B(y)
+
+
+def eq1(Theta, k=k_):
+    """(1) B(Θ, β, k) on its three pieces: Θ > β, |Θ| < β, Θ < −β."""
+    return (k * (Theta - beta), sp.Integer(0), k * (Theta + beta))
+
+
+epsX, epsY, zeta = sp.symbols("epsilon_X epsilon_Y zeta", positive=True)
+#: (3) the effective eccentricity.
+eq3 = sqrt(epsX**2 + epsY**2 - 2 * epsX * epsY * cos(zeta))
+#: (4), (5) left minus right side (θ̈, θ̇ as symbols); (7), (8) with θ̄ the mean speeds.
+eq4 = I_ * thX2 + c_ * thX1 + r_ * b_ - Tbar
+eq5 = I_ * thY2 + c_ * thY1 - r_ * b_
+thXbar, thYbar, bbar = sp.symbols("thXbar thYbar bbar", real=True)
+eq7 = c_ / I_ * thXbar + r_ / I_ * bbar - Tbar / I_
+eq8 = c_ / I_ * thYbar - r_ / I_ * bbar
+eq9 = 4 * pi * c_ * Omega
+#: (10): ÿ + (c/I)ẏ + (2r/I)B − (4πcΩ/I + (c/I)ė + ë).
+eq10 = Y2 + c_ / I_ * Y1 + 2 * r_ / I_ * Bv - (4 * pi * c_ * Omega / I_ + c_ / I_ * E1 + E2)
+#: (12) in t = Ωτ, with Y1, Y2 now y', y'' (apostrophes).
+eq12 = Y2 + c_ / (I_ * Omega) * Y1 + 2 * r_ / (I_ * Omega**2) * Bv - (4 * pi * c_ / (I_ * Omega) + eps * cos(2 * pi * t))
+#: (13).
+eq13 = (c_ / (Omega * I_), r_ * k_ / (Omega**2 * I_))
+#: (14), (15), (16), (18) with B(y, β, κ) = κ·b₁ (b₁ = B(y, β, 1), on a piece: y ∓ β or 0).
+eq14 = lambda b1: Y2 + delta * Y1 + 2 * kappa * b1 - 4 * pi * delta - eps * cos(2 * pi * t)
+eq15 = Y2 + delta * Y1 + 2 * kappa * (Y0 - beta) - 4 * pi * delta - eps * cos(2 * pi * t)
+eq16 = Y2 + delta * Y1 - 4 * pi * delta - eps * cos(2 * pi * t)
+eq18 = eq15
+#: (19): ŷ'' + δŷ' + 2κŷ − ε cos 2πt (Y0, Y1, Y2 read as ŷ and its derivatives), ŷ > −2πδ/κ.
+eq19 = Y2 + delta * Y1 + 2 * kappa * Y0 - eps * cos(2 * pi * t)
+eq19_bound = -2 * pi * delta / kappa
+s_lap = sp.Symbol("s_L")
+#: (20) G(s); (21) |G(2πi)|.
+eq20 = eps / (s_lap**2 + delta * s_lap + 2 * kappa)
+eq21 = eps / sqrt((2 * kappa - 4 * pi**2) ** 2 + 4 * pi**2 * delta**2)
+#: (29) with P(t) of (30); (31); (32); (33).
+C1, C2 = sp.symbols("C1 C2", real=True)
+_w29 = sqrt(2 * kappa - delta**2 / 4)
+eq29 = exp(-delta * t / 2) * (C1 * cos(t * _w29) + C2 * sin(t * _w29)) + beta + eq30
+eq31 = sqrt(2 * kappa)
+eq32 = exp(-delta * t / 2) * (C1 * cos(sqrt(2 * kappa) * t) + C2 * sin(sqrt(2 * kappa) * t)) + beta
+v0_ = sp.Symbol("v0", real=True)
+eq33 = sp.Rational(1, 2) * exp(-delta * t / 2) * v0_ / sqrt(2 * kappa) * sin(sqrt(2 * kappa) * t) + beta
+#: (37) y'' at a freeplay turning point; (38) the freeplay field; (41) A; (46) contact A.
+eq37 = 4 * pi * delta + eps * cos(2 * pi * t)
+eq38 = lambda y1, y2: sp.Matrix([y2, -delta * y2 + 4 * pi * delta + eps * cos(2 * pi * t)])
+eq41 = sp.Matrix([[0, 1], [0, -delta]])
+eq46 = sp.Matrix([[0, 1], [-2 * kappa, -delta]])
+#: (50) g_y; (51) h± = y₁ ± β.
+eq50 = sp.Matrix([[1, 0], [0, -1]])
+eq51 = lambda y1, sgn: y1 + sgn * beta
+
+# -- section 6.1.1, (53)-(64) and (76) ----------------------------------------------------
+c1_, c2_ = sp.symbols("c1 c2", real=True)
+_th = atan(delta / (2 * pi))
+_rr = sqrt(delta**2 + 4 * pi**2)
+#: right sides of (57)-(60) as printed (the trig argument of (59)-(60) is 2πφ, m dropped).
+eq57 = 4 * pi * phi - eps / (2 * pi * _rr) * cos(2 * pi * phi + _th) + c1_ + c2_ * exp(-delta * phi)
+eq58 = 4 * pi + eps / _rr * sin(2 * pi * phi + _th) - c2_ * delta * exp(-delta * phi)
+eq59 = 4 * pi * (phi + m) - eps / (2 * pi * _rr) * cos(2 * pi * phi + _th) + c1_ + c2_ * exp(-delta * (phi + m))
+eq60 = 4 * pi + eps / _rr * sin(2 * pi * phi + _th) - c2_ * delta * exp(-delta * (phi + m))
+#: (61) and (62) as right minus left side.
+eq61 = -4 * pi * m + c2_ * exp(-delta * phi) * (1 - exp(-delta * m))
+eq62 = -c2_ * delta * exp(-delta * phi) * (1 - exp(-delta * m)) + 2 * v
+eq64 = 4 * pi * m * exp(delta * phi) / (1 - exp(-delta * m))
+#: (76): the left side as printed (its right side is −1 − e^{−δm}).
+eq76_lhs = -1 - (exp(-delta * m) - 1) / delta * _d72 + exp(-delta * m)
+eq76_rhs = -1 - exp(-delta * m)
+#: 6.2.1: "σ = π/√(2κ + σ₂δ²)" as printed.
+sigma2_ = sp.Symbol("sigma_2")
+eq_sigma_ansatz = pi / sqrt(2 * kappa + sigma2_ * delta**2)

@@ -15,7 +15,8 @@ CASES = {
     "silent": [["silent", "--kappa", "1e8"], ["silent"]],
     "orbits": [["orbits", "--m-max", "2"], ["orbits", "--m-max", "1", "--kappa", "1e8"],
                ["orbits", "--m-max", "1", "--family", "P11", "--digits", "25"],
-               ["orbits", "--delta", "2e-3", "--eps", "1e-5", "--beta", "0.5", "--m-max", "1"]],  # none
+               ["orbits", "--delta", "2e-3", "--eps", "1e-5", "--beta", "0.5", "--m-max", "1"],  # none
+               ["orbits", "--m-max", "1", "--kappa", "1e8", "--certify"]],  # certificates (certify.py)
     "locate": [["locate", "--m", "1", "--event", "fold", "--delta", "5e-5", "--beta", "6e-4"]],
     "loci": [["loci", "--m", "1"]],
     "check": [["check", "--m", "1", "--deltas", "4e-3", "2e-3", "1e-3", "--digits", "20"]],
@@ -23,7 +24,8 @@ CASES = {
     "compare": [["compare", "--m", "1", "--family", "P11"], ["compare", "--m", "1"]],
     "errata": [["errata"]],
     "simulate": [["simulate", "--periods", "20"], ["simulate", "--periods", "5", "--kappa", "inf"]],
-    "orbit": [["orbit", "--period", "1", "--state", "5.164e-4", "1.9e-8"]],  # P(1,1,0) out-of-phase
+    "orbit": [["orbit", "--period", "1", "--state", "5.164e-4", "1.9e-8"],  # P(1,1,0) out-of-phase
+              ["orbit", "--period", "1", "--state", "5.164e-4", "1.9e-8", "--certify"]],
     # Through the period doubling of P(1,1,0) out (eq. 77, ε > 4πδ) onto P(2,2,0).
     "continue": [["continue", "--delta", "1e-3", "--eps", "1e-2", "--beta", "1e-2", "--seed-orbit", "P(1,1,0) out",
                   "--param", "eps", "--to", "0.0135", "--switch"]],

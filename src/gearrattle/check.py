@@ -52,7 +52,7 @@ def check(family="P10", m=1, phase="out", *, eps1=2.0, beta1=12.0, kappa1=None, 
     if not fam.has_expansion(phase, m, scaling):
         what = "δ-expansion" if scaling == 1 else "expansion in the ε = ε₂δ² scaling (eq. 137)"
         raise GearRattleError(f"no {what} is generated for {fam.family} with the {fam.model} model: "
-                              "nothing to check" + (" (--eps2 applies to P11)" if scaling == 2 else ""))
+                              "nothing to check" + (f" (--eps2 applies to {_with_fold_scaling()})" if scaling == 2 else ""))
     rows = {u: {} for u in fam.unknowns}
     exact = []
     for d in deltas:
@@ -83,3 +83,9 @@ def check(family="P10", m=1, phase="out", *, eps1=2.0, beta1=12.0, kappa1=None, 
     return {"family": fam.family, "model": fam.model, "type": fam.label(m), "phase": phase,
             "scaling": {"eps1": eps1, "eps2": eps2, "beta1": beta1, "kappa1": kappa1}, "deltas": list(deltas),
             "digits": digits, "rows": table, "exact": exact}
+
+
+def _with_fold_scaling() -> str:
+    """The families whose manifests carry the ε = ε₂δ² scaling (eq. 137)."""
+    have = dict.fromkeys(f.generic for f in families.available() if 2 in f.manifest["scalings"])
+    return " and ".join(have) or "no family"

@@ -34,11 +34,19 @@ def _param(name):
     return _number(name, hi=HUGE)
 
 
+#: The family a command looks at unless told: the paper's first (section 6). A default, as
+#: data; every family the manifests name is accepted (:func:`_family`).
+DEFAULT_FAMILY = "P10"
+
+
 def _family(text):
-    t = text.upper().replace("(", "").replace(")", "").replace(",", "").replace("M", "")
-    if t not in ("P10", "P11"):
-        raise argparse.ArgumentTypeError(f"family must be P10 (P(m,1,0)) or P11 (P(m,1,1)) (got {text!r})")
-    return t
+    """A family as its manifest names it (short name or the paper's label, e.g. P10 or P(m,1,0))."""
+    from . import families
+    from .errors import GearRattleError
+    try:
+        return families.resolve(text)
+    except GearRattleError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _params_args(p, kappa_default=None, need_beta=True):
@@ -124,9 +132,16 @@ def cmd_orbits(a):
         found = orbits(p, a.m_max, exact=True, digits=solve, family=a.family, refused=refused,
                        progress=lambda done, total: (setattr(bar, "total", total), bar.update(done - bar.n)))
     s = silent(p)
+    certs = {}
+    if a.certify:  # ball-arithmetic proofs (certify.py): root, admissibility, stability
+        from .certify import certify
+        certs = {id(o): certify(o, prec=a.certify_prec) for o in found}
     if a.json:
-        _json_out(_envelope("orbits", p, silent=s, digits=solve,
-                            orbits=[o.as_json(p, digits=a.digits) for o in found], refused=refused))
+        objs = [o.as_json(p, digits=a.digits) for o in found]
+        for o, js in zip(found, objs):
+            if id(o) in certs:
+                js["certificate"] = certs[id(o)].as_json()
+        _json_out(_envelope("orbits", p, silent=s, digits=solve, orbits=objs, refused=refused))
         return 0
     from .schema import fmt
     model = "impacting model (κ → ∞; the default of orbits)" if p.kappa is None else f"PWL contact model, κ = {p.kappa:g}"
@@ -149,6 +164,8 @@ def cmd_orbits(a):
             print(f"  {'':10s} δ-expansion: " + "  ".join(f"{k} = {asym[k]:.10g}" for k in x if k in asym)
                   + f";  exact − expansion: {diff}")
         print(f"  {'':10s} multipliers {_fmt_mult(o.multipliers)};  {o.check}")
+        if id(o) in certs:
+            print(f"  {'':10s} {certs[id(o)].line()}")
     _print_refused(refused)
     return 0
 
@@ -214,8 +231,11 @@ def _counts(by):
 
 def cmd_loci(a):
     from .loci import EVENTS, LINE_EVENTS, loci
-    # P(m,1,0) has no +1 line of its own: its multiplier +1 is the fold line (eq. 78).
-    events = EVENTS if a.family == "P11" else LINE_EVENTS
+    from . import families
+    # Every line the family can have: P(m,1,0) has no +1 line of its own (its manifest says
+    # why: its multiplier +1 is the fold line, eq. 78).
+    fam = families.get(a.family, "impact" if a.kappa is None else "pwl")
+    events = tuple(e for e in EVENTS if e in LINE_EVENTS or e in fam.events_with_lines)
     with _progress(a, desc="loci --exact") as bar:
         def progress(msg):  # "loci: exact <event> <phase> i/n": one tick per exact point
             bar.set_postfix_str(" ".join(msg.split()[2:4]), refresh=False)
@@ -275,31 +295,29 @@ def cmd_check(a):
 
 
 def _compare_differences(family, pwl, imp, kappa):
-    """The equivalence of the PWL and impacting orbits: P(m,1,0) eqs. (104)-(108); P(m,1,1)
-    section 7.2.1 (the same at leading order, each impact time mid-contact)."""
+    """The equivalence of the PWL and impacting orbits, event by event through the roles of
+    the unknowns (each contact against its impact: entry ≈ exit speed, the same speed, the
+    impact mid-contact, a contact of duration ≈ π/√(2κ)), with what the PWL family's
+    manifest says the paper predicts (P(m,1,0): eqs. 104-108; P(m,1,1): section 7.2.1)."""
+    from . import families
+    fp, fi = families.get(family, "pwl"), families.get(family, "impact")
     x = {k: float(v) for k, v in pwl.unknowns().items()}
     y = {k: float(v) for k, v in imp.unknowns().items()}
+    said = fp.manifest.get("equivalence", {})
     sig0 = math.pi / math.sqrt(2 * kappa)  # eq. (34)
-    if family == "P10":
-        d = {
-            "va - vb": (x["va"] - x["vb"], "O(δ³), eq. (104)"),
-            "va - v_imp": (x["va"] - y["v"], "→ 0 as κ → ∞, eq. (105); O(δ²) at κ = κ₁/δ²"),
-            "phi + sigma/2 - phi_imp": (x["phi"] + x["sigma"] / 2 - y["phi"], "O(δ²), eqs. (106)-(107)"),
-            "sigma": (x["sigma"], f"→ 0 as κ → ∞, eq. (108); π/√(2κ) = {sig0:.6g} to leading order"),
-        }
-    else:
-        d = {
-            "v1 - v2 (+β contact)": (x["v1"] - x["v2"], "small: entry ≈ exit speed, as (104)"),
-            "v3 - v4 (−β contact)": (x["v3"] - x["v4"], "small: entry ≈ exit speed, as (104)"),
-            "v1 - v1_imp": (x["v1"] - y["v1"], "→ 0 as κ → ∞: same orbit at leading order (section 7.2.1)"),
-            "v3 - v2_imp": (x["v3"] - y["v2"], "→ 0 as κ → ∞ (section 7.2.1)"),
-            "phi + sigma1/2 - phi_imp": (x["phi"] + x["sigma1"] / 2 - y["phi"],
-                                         "→ 0: the impact is mid-contact, as (106)-(107)"),
-            "psi + sigma2/2 - psi_imp": (x["psi"] + x["sigma2"] / 2 - y["psi"],
-                                         "→ 0: the impact is mid-contact, as (106)-(107)"),
-            "sigma1": (x["sigma1"], f"π/√(2κ) = {sig0:.6g} to leading order, eq. (34)"),
-            "sigma2": (x["sigma2"], f"π/√(2κ) = {sig0:.6g} to leading order, eq. (34)"),
-        }
+    groups = {"speed jump": {}, "speed": {}, "mid-contact": {}, "duration": {}}
+    many = len(fp.walls) > 1
+    for k, wall in enumerate(fp.walls):
+        r = {role: fp.unknown(role, k) for role in ("time", "duration", "speed_in", "speed_out")}
+        t_imp, v_imp = fi.unknown("time", k), fi.unknown("speed", k)
+        where = f" ({'+' if wall == '+' else '−'}β contact)" if many else ""
+        groups["speed jump"][f"{r['speed_in']} - {r['speed_out']}{where}"] = x[r["speed_in"]] - x[r["speed_out"]]
+        groups["speed"][f"{r['speed_in']} - {v_imp}_imp"] = x[r["speed_in"]] - y[v_imp]
+        groups["mid-contact"][f"{r['time']} + {r['duration']}/2 - {t_imp}_imp"] = (
+            x[r["time"]] + x[r["duration"]] / 2 - y[t_imp])
+        groups["duration"][r["duration"]] = x[r["duration"]]
+    d = {name: (value, said.get(group, "").format(sigma0=f"{sig0:.6g}"))
+         for group, items in groups.items() for name, value in items.items()}
     lp, li = max(abs(z) for z in pwl.multipliers), max(abs(z) for z in imp.multipliers)
     d["max|multiplier| pwl - impact"] = (lp - li, "small; the same stability (sections 6.2.2, 7.2.2)"
                                          + ("" if pwl.stable == imp.stable else " — here the stability DIFFERS"))
@@ -316,7 +334,9 @@ def cmd_compare(a):
         _warn(pw)  # with --json they are the envelope's "warnings"
     P = {(o.m, o.phase): o for o in orbits(pw, a.m, exact=True, family=a.family) if o.m == a.m}
     I = {(o.m, o.phase): o for o in orbits(im, a.m, exact=True, family=a.family) if o.m == a.m}
-    rows, label = [], ("P({m},1,0)" if a.family == "P10" else "P({m},1,1)").format(m=a.m)
+    from . import families
+    fam = families.get(a.family, "pwl")
+    rows, label = [], fam.label(a.m)
     for key in sorted(set(P) | set(I)):
         p, i = P.get(key), I.get(key)
         row = {"period": key[0], "phase": key[1], "pwl": p.as_json(pw) if p else None,
@@ -328,7 +348,7 @@ def cmd_compare(a):
     if not rows:
         note = (f"no {label} orbit in either model here: the exact gluing equations have no root near the "
                 f"asymptotic seed with the right itinerary (its existence conditions fail, "
-                f"{'section 6.1.1' if a.family == 'P10' else 'section 7.1.1'}); "
+                f"section {families.get(a.family, 'impact').manifest['section']}.1); "
                 f"`gearrattle orbits --m-max {max(a.m, 4)}` lists what exists")
     elif any(r["pwl"] is None or r["impact"] is None for r in rows):
         note = ("no differences where only one model has the orbit: it is born or destroyed (fold, grazing) "
@@ -350,27 +370,37 @@ def cmd_compare(a):
 
 
 def _verdict_kind(verdict: str) -> str:
-    """The class of an ERRATA.md verdict: agrees / agrees, with a remark / typo / differs / …"""
+    """The class of an ERRATA.md verdict; mirrors derive/errata.py ``verdict_kind`` (the
+    runtime does not import derive/; tests/test_errata_audit.py checks the two agree)."""
     v = verdict.strip()
+    if v.startswith("agrees to"):
+        return "agrees to the stated order"
     if v.startswith("agrees"):
         rest = v[len("agrees"):]
         return "agrees, with a remark" if any(w in rest for w in ("typo", "wrong", "not remarked")) else "agrees"
-    for kind in ("typo", "differs", "incomplete"):
+    for kind in ("typo", "differs", "incomplete", "imprecise", "not checkable"):
         if v.startswith(kind):
             return kind
     return v.split(";")[0].split(":")[0].strip()
+
+
+#: Verdict classes that do not set the paper right (the rest are listed as disagreeing).
+_AGREEING = ("agrees", "agrees to the stated order", "not checkable")
 
 
 def cmd_errata(a):
     from importlib.resources import files
     text = (files("gearrattle.generated") / "ERRATA.md").read_text()
     cols = ("equation", "printed", "derived", "evidence", "verdict")
-    rows = [dict(zip(cols, [c.strip() for c in ln.strip().strip("|").split(" | ")])) for ln in text.splitlines()
-            if ln.startswith("| ") and not ln.startswith(("| equation ", "|---"))]
+    # Only the table: it starts at its header line (the summary above it is prose and lists).
+    lines = text.splitlines()
+    start = next((i for i, ln in enumerate(lines) if ln.startswith("| equation ")), len(lines))
+    rows = [dict(zip(cols, [c.strip() for c in ln.strip().strip("|").split(" | ")])) for ln in lines[start + 1:]
+            if ln.startswith("| ")]
     summary = {}
     for r in rows:
         r["kind"] = _verdict_kind(r.get("verdict", ""))
-        r["disagrees"] = r["kind"] != "agrees"
+        r["disagrees"] = r["kind"] not in _AGREEING
         summary[r["kind"]] = summary.get(r["kind"], 0) + 1
     if a.json:
         _json_out(_envelope("errata", None, summary=summary, rows=rows))
@@ -439,6 +469,11 @@ def build_parser():
                    help="solve to N digits and print N significant digits (15..1000; default: solve to 30, "
                         "print 10); in --json, N > 17 writes the unknowns as decimal strings")
     p.add_argument("--progress", action="store_true", help="a progress bar on stderr even when it is not a terminal")
+    p.add_argument("--certify", action="store_true",
+                   help="prove each orbit with ball arithmetic (python-flint): a unique root in a box, every leg in "
+                        "its regime, the multipliers' moduli; adds a certificate (docs/json.md)")
+    p.add_argument("--certify-prec", type=_whole("--certify-prec", 53, 4096), default=128,
+                   help="working precision of --certify in bits (53..4096, default 128)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
     p.set_defaults(func=cmd_orbits)
 
@@ -452,7 +487,7 @@ def build_parser():
                        "line has v₂ < 0). Every point's orbit is verified a posteriori (impact velocities "
                        "> 0, correct itinerary, no extra boundary crossing); a point whose orbit fails is "
                        "rejected with the reason (exit 2).")
-    p.add_argument("--family", type=_family, default="P10")
+    p.add_argument("--family", type=_family, default=DEFAULT_FAMILY)
     p.add_argument("--m", type=_whole("--m", 1, 64), default=1)
     p.add_argument("--phase", choices=("in", "out"), default="out")
     p.add_argument("--event", choices=("fold", "graze", "pd", "plus1"), default="fold",
@@ -469,7 +504,7 @@ def build_parser():
                        "(133)-(136), period doubling (142)-(145), +1 (146)-(149)); --exact adds exact points "
                        "along each line, drops those whose orbit fails the a-posteriori check and reports "
                        "how many were rejected or not solved, and why.")
-    p.add_argument("--family", type=_family, default="P10")
+    p.add_argument("--family", type=_family, default=DEFAULT_FAMILY)
     p.add_argument("--m", type=_whole("--m", 1, 64), default=1)
     p.add_argument("--beta", type=_param("--beta"), default=FIG17["beta"])
     p.add_argument("--kappa", type=_param("--kappa"), default=None)
@@ -494,7 +529,7 @@ def build_parser():
                               "  gearrattle check --family P11 --m 1 --phase in --eps1 3 --beta1 2\n"
                               "  gearrattle check --family P11 --m 1 --phase in --eps2 2000 --beta1 2 --kappa1 10",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--family", type=_family, default="P10")
+    p.add_argument("--family", type=_family, default=DEFAULT_FAMILY)
     p.add_argument("--m", type=_whole("--m", 1, 64), default=1)
     p.add_argument("--phase", choices=("in", "out"), default="out")
     g = p.add_mutually_exclusive_group()  # one scaling of ε: --eps1 and --eps2 are refused together
@@ -509,7 +544,7 @@ def build_parser():
     p.set_defaults(func=cmd_check)
 
     p = sub.add_parser("compare", help="PWL and impacting orbits side by side, with predicted differences")
-    p.add_argument("--family", type=_family, default="P10")
+    p.add_argument("--family", type=_family, default=DEFAULT_FAMILY)
     p.add_argument("--m", type=_whole("--m", 1, 64), default=1)
     _params_args(p, kappa_default=FIG17["kappa"])
     p.add_argument("--json", action="store_true")
@@ -522,7 +557,7 @@ def build_parser():
     p.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
     p.set_defaults(func=cmd_errata)
 
-    for extra in ("cli_simulate", "cli_figures", "cli_design", "cli_orbit"):
+    for extra in ("cli_simulate", "cli_figures", "cli_design", "cli_orbit", "cli_continue"):
         try:
             mod = __import__(f"gearrattle.{extra}", fromlist=["add_parser"])
         except ImportError:

@@ -45,6 +45,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--digits", type=whole("--digits", 15, 1000), default=30,
                    help="digits of the exact solve, 15..1000 (default 30); in --json, N > 17 writes the "
                         "unknowns as decimal strings")
+    p.add_argument("--certify", action="store_true",
+                   help="prove the orbit with ball arithmetic (python-flint): a unique root in a box, every leg in "
+                        "its regime, the multipliers' moduli; adds a certificate (docs/json.md)")
+    p.add_argument("--certify-prec", type=whole("--certify-prec", 53, 4096), default=128,
+                   help="working precision of --certify in bits (53..4096, default 128)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
     p.set_defaults(func=run)
     return p
@@ -66,10 +71,16 @@ def run(a) -> int:
                               f"(got {y:g})")
     r = 1.0 if a.r is None else a.r
     orb = refine(p, y, v, a.t0, a.period, r=r, digits=a.digits)
+    cert = None
+    if a.certify:  # ball-arithmetic proofs (certify.py)
+        from .certify import certify
+        cert = certify(orb, prec=a.certify_prec)
     if a.json:
         head = {**p.as_dict(), **({"r": r} if a.r is not None else {})}
-        _json_out(_envelope("orbit", head, warnings=p.regime_warnings(), digits=a.digits,
-                            orbit=orb.as_json(a.digits if a.digits > 17 else None)))
+        obj = orb.as_json(a.digits if a.digits > 17 else None)
+        if cert is not None:
+            obj["certificate"] = cert.as_json()
+        _json_out(_envelope("orbit", head, warnings=p.regime_warnings(), digits=a.digits, orbit=obj))
         return 0
     model = "impacting model" + (f", r = {r:g}" if a.r is not None else "") if p.kappa is None \
         else f"PWL model, κ = {p.kappa:g}"
@@ -83,4 +94,6 @@ def run(a) -> int:
     sy, sv = orb.strobe()
     print(f"  strobe at t0 = {a.t0:g}: y = {float(sy):.17g}  y' = {float(sv):.17g}")
     print(f"  {orb.admissibility.message}")
+    if cert is not None:
+        print(f"  {cert.line()}")
     return 0

@@ -109,11 +109,19 @@ def seed_state(text, delta, eps, beta, kappa):
         from .generated import model_numpy as F
         y, v = F.contact_plus_particular(0.0, delta, eps, beta, kappa)
         return 0.0, float(y), float(v), "silent"
-    mt = re.fullmatch(r"\s*P\((\d+),\s*1,\s*([01])\)\s*(in|out)\s*", text)
-    if not mt:
+    from . import families
+    from .itinerary import OrbitType
+    # "<orbit type> <phase>": a type some family module's manifest describes, at its period.
+    mt = re.fullmatch(r"\s*(P\([^)]*\)(?:\[[+\-]*\])?)\s*(\w+)\s*", text)
+    try:
+        otype = OrbitType.parse(mt.group(1)) if mt else None
+    except GearRattleError:
+        otype = None
+    fam = None if otype is None else families.of_type(otype, p.model)
+    if fam is None or mt.group(2) not in fam.phases:
         raise GearRattleError(f"--seed-orbit must look like 'P(2,1,0) out', 'P(1,1,1) in' or 'silent' (got {text!r})")
-    m, fam, phase = int(mt.group(1)), "P1" + mt.group(2), mt.group(3)
-    found = [o for o in orbits(p, m, exact=True, digits=30, family=fam) if o.m == m and o.phase == phase]
+    m, phase = otype.period, mt.group(2)
+    found = [o for o in orbits(p, m, exact=True, digits=30, family=fam.family) if o.m == m and o.phase == phase]
     if not found:
         raise GearRattleError(f"no {text.strip()} orbit exists at these parameters (see `gearrattle orbits`)")
     t0, y0, v0 = entry_state(found[0], p)

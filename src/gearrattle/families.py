@@ -1,40 +1,44 @@
-"""The orbit families the runtime knows, read from the generated modules' contract.
+"""The orbit families the runtime knows, discovered from what derive emitted.
 
-Every family module ``gearrattle.generated.<name>_{numpy,mpmath,math}`` emitted by
-derive/ follows one contract, so that one runtime serves them all:
+derive/ writes every family module ``gearrattle.generated.<name>_{numpy,mpmath,math}``
+with a ``MANIFEST`` (derive/emit.py ``manifest``): plain data saying what the module
+is. Nothing here lists families by name; :func:`available` scans the generated package
+for modules carrying a manifest, and :class:`Family` reads everything from it:
 
-* constants ``FAMILY`` ("P10", "P11"), ``MODEL`` ("impact", "pwl"), ``UNKNOWNS``
-  (names, in argument order), ``ORDER``, ``LEG_REGIMES``, ``PHASES``,
-  ``SCALED_ARGS`` (the O(1) parameters the expansion coefficients take, e.g.
-  ("epsilon1", "m")) and ``PARITY_SPLIT`` (coefficients differ for m odd / even);
-* ``residuals(*x, delta, epsilon, beta[, kappa], m)``: the gluing equations f(x, p);
-  ``jacobian`` (row-major ∂f/∂x); ``legs`` (per leg: entry time, y, y', duration);
-  ``monodromy`` (row-major 2×2); ``fold_condition`` and ``pd_condition``;
-* ``<unknown>_<phase>[_<parity>]_coeffs(*SCALED_ARGS)``: coefficients of δ⁰, δ¹, …
-  of the δ-expansion of each unknown;
-* optionally ``<unknown>_<phase>_<parity>_eps2_coeffs(*SCALED2_ARGS)``: the same in the
-  fold scaling ε = ε₂δ², β = β₁δ of eq. (137) (``scaling=2`` below);
-* ``graze_beta_<phase>[_<parity>]_coeffs(epsilon1, m)``: β = Σ c_k δᵏ on the grazing line.
+* ``family`` (short name, e.g. "P10"), ``label`` (format, "P({m},1,0)"), ``model``
+  ("impact" or "pwl"), ``section`` of the paper, ``params`` (the arguments after the
+  unknowns: δ, ε, β[, κ], m);
+* ``unknowns``: name, ``role`` and ``event`` for each, in argument order. Roles:
+  ``time`` (of the impact, or of contact entry), ``speed`` (|y'| at an elastic impact),
+  ``speed_in`` / ``speed_out`` (|y'| entering / leaving contact), ``duration`` (of the
+  contact); ``event`` indexes ``events``, the walls ("+", "-") of the orbit's events in
+  time order. The roles map the unknowns onto the events of docs/json.md and of the
+  engine (:mod:`gearrattle.engine`) and back;
+* ``legs`` (regime, entry wall), ``phases``, ``parity_split``, ``order``;
+* ``scalings`` (1: ε = ε₁δ …; 2: the fold scaling ε = ε₂δ² of eq. 137) with the
+  arguments their coefficients take, and ``expansions``: for which (phase, parity,
+  scaling) every unknown has a δ-expansion, and the functions giving its coefficients;
+* ``conditions``: the exact bifurcation conditions (``fold``/``pd``: a function of the
+  unknowns and parameters, zero at multiplier ±1; ``graze``: either an unknown speed
+  → 0 or a turning point of a flight on a wall), ``lines``: the asymptotic lines (fold,
+  graze, pd, plus1) with their kind and arguments, ``absent``: lines a family does not
+  have, and why; ``seeds``: closed-form orbits at an event; ``equivalence``: what the
+  paper predicts for the PWL orbit against the impacting one;
+* ``functions``: every emitted function with its arguments (tests/test_manifest.py
+  checks each module against it).
 """
 
 from __future__ import annotations
 
 import importlib
+import inspect
 import math
+import pkgutil
+import re
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 from .errors import GearRattleError
-
-#: Generated family modules, by (family, model).
-REGISTRY = {
-    ("P10", "impact"): "p10_impact",
-    ("P10", "pwl"): "p10_pwl",
-    ("P11", "impact"): "p11_impact",
-    ("P11", "pwl"): "p11_pwl",
-}
-
-LABELS = {"P10": "P({m},1,0)", "P11": "P({m},1,1)"}
 
 
 def horner(coeffs, d):
@@ -45,11 +49,21 @@ def horner(coeffs, d):
     return acc
 
 
+def call(fn, **avail):
+    """Call a generated function with the arguments it names (its signature is the contract)."""
+    return fn(*[avail[a] for a in inspect.signature(fn).parameters])
+
+
+def _key(text: str) -> str:
+    """A family name as typed, reduced: "P(m,1,0)", "p10", "Pm10" → "P10"."""
+    return re.sub(r"[\s(),]", "", str(text)).upper().replace("M", "")
+
+
 @dataclass(frozen=True)
 class Family:
-    family: str
-    model: str
-    module: str
+    """One generated family module (one orbit type family in one model), read from its manifest."""
+
+    module: str  # e.g. "p10_impact": gearrattle.generated.<module>_<flavour>
 
     def _load(self, flavour: str):
         return importlib.import_module(f"gearrattle.generated.{self.module}_{flavour}")
@@ -62,28 +76,131 @@ class Family:
     def mp(self):
         return self._load("mpmath")
 
+    @cached_property
+    def manifest(self) -> dict:
+        return self.np.MANIFEST
+
+    # -- what the family is ---------------------------------------------------------
+
+    @property
+    def family(self) -> str:
+        return self.manifest["family"]
+
+    @property
+    def model(self) -> str:
+        return self.manifest["model"]
+
     @property
     def unknowns(self) -> tuple[str, ...]:
-        return tuple(self.np.UNKNOWNS)
+        return tuple(u["name"] for u in self.manifest["unknowns"])
 
     @property
     def order(self) -> int:
-        return int(self.np.ORDER)
+        return int(self.manifest["order"])
 
-    def label(self, m: int) -> str:
-        return LABELS[self.family].format(m=m)
+    @property
+    def phases(self) -> tuple[str, ...]:
+        return tuple(self.manifest["phases"])
+
+    @property
+    def walls(self) -> tuple[str, ...]:
+        """The walls of the orbit's events in time order (one period)."""
+        return tuple(self.manifest["events"])
+
+    def label(self, m) -> str:
+        return self.manifest["label"].format(m=m)
+
+    @property
+    def generic(self) -> str:
+        """The family's name in the paper: "P(m,1,0)"."""
+        return self.label("m")
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Accepted spellings (reduced by :func:`_key`): the short name and the paper's."""
+        return tuple(dict.fromkeys((_key(self.family), _key(self.generic))))
+
+    def orbit_type(self, m: int):
+        """The engine's :class:`~gearrattle.itinerary.OrbitType` of this family at period m."""
+        from .itinerary import OrbitType
+        return OrbitType(m, "".join(self.walls))
+
+    # -- roles of the unknowns --------------------------------------------------------
+
+    def role(self, unknown: str) -> tuple[str, int]:
+        """(role, event index) of one unknown."""
+        u = next(u for u in self.manifest["unknowns"] if u["name"] == unknown)
+        return u["role"], u["event"]
+
+    def with_role(self, *roles: str) -> tuple[str, ...]:
+        """The unknowns whose role is one of ``roles``, in argument order."""
+        return tuple(u["name"] for u in self.manifest["unknowns"] if u["role"] in roles)
+
+    @property
+    def times(self) -> tuple[str, ...]:
+        """The event-time unknowns (phases: defined modulo 1, compared as such)."""
+        return self.with_role("time")
+
+    @property
+    def speeds(self) -> tuple[str, ...]:
+        return self.with_role("speed", "speed_in", "speed_out")
+
+    def unknown(self, role: str, event: int = 0) -> str:
+        """The unknown with this role at event ``event`` (e.g. ("time", 1): ψ of P(m,1,1))."""
+        return self._of_event(event)[role]
+
+    def _of_event(self, k: int) -> dict:
+        return {u["role"]: u["name"] for u in self.manifest["unknowns"] if u["event"] == k}
+
+    def events(self, x: dict) -> list:
+        """The orbit's events (:class:`~gearrattle.itinerary.Event`, family order) from its
+        unknowns ``x``: what the engine is seeded with."""
+        from .itinerary import Event
+        out = []
+        for k, wall in enumerate(self.walls):
+            r = self._of_event(k)
+            t = float(x[r["time"]])
+            if "speed" in r:
+                v = float(x[r["speed"]])
+                out.append(Event(t, wall, v, v))
+            else:
+                out.append(Event(t, wall, float(x[r["speed_in"]]), float(x[r["speed_out"]]),
+                                 float(x[r["duration"]])))
+        return out
+
+    def from_events(self, events) -> dict:
+        """The unknowns from events in family order (inverse of :meth:`events`); each
+        event is a dict with t, v_in, v_out and, for a contact, duration (any number type)."""
+        x = {}
+        for k, ev in enumerate(events):
+            for role, name in self._of_event(k).items():
+                x[name] = {"time": ev["t"], "speed": ev["v_out"], "speed_in": ev["v_in"],
+                           "speed_out": ev["v_out"], "duration": ev.get("duration")}[role]
+        return {u: x[u] for u in self.unknowns}
+
+    # -- expansions -------------------------------------------------------------------
 
     def parity(self, m: int) -> str | None:
-        return ("odd" if m % 2 else "even") if getattr(self.np, "PARITY_SPLIT", False) else None
+        return ("odd" if m % 2 else "even") if self.manifest["parity_split"] else None
+
+    def _expansion(self, phase: str, m: int, scaling: int = 1) -> dict | None:
+        p = self.parity(m)
+        return next((e for e in self.manifest["expansions"]
+                     if (e["phase"], e["parity"], e["scaling"]) == (phase, p, scaling)), None)
+
+    def has_expansion(self, phase: str, m: int, scaling: int = 1) -> bool:
+        return self._expansion(phase, m, scaling) is not None
 
     def coeff_name(self, unknown: str, phase: str, m: int, scaling: int = 1) -> str:
-        p = self.parity(m)
-        tail = "_eps2_coeffs" if scaling == 2 else "_coeffs"
-        return f"{unknown}_{phase}_{p}{tail}" if p else f"{unknown}_{phase}{tail}"
+        e = self._expansion(phase, m, scaling)
+        if e is None:
+            raise GearRattleError(f"no generated δ-expansion of the {phase}-phase {self.label(m)} orbit "
+                                  f"({self.model} model" + (", ε = ε₂δ² scaling)" if scaling == 2 else ")"))
+        return e["functions"][self.unknowns.index(unknown)]
 
     def scaled_args(self, params, m: int, scaling: int = 1) -> list:
         sc = {**params.scaled(), "m": m}
-        return [sc[a] for a in (self.np.SCALED2_ARGS if scaling == 2 else self.np.SCALED_ARGS)]
+        return [sc[a] for a in self.manifest["scalings"][scaling]["args"]]
 
     def coefficients(self, unknown: str, phase: str, m: int, params, flavour="np", scaling: int = 1):
         mod = self.np if flavour == "np" else self.mp
@@ -105,45 +222,114 @@ class Family:
             d = mpmath.mpf(d)
         return horner(cs[: order + 1], d)
 
-    def has_expansion(self, phase: str, m: int, scaling: int = 1) -> bool:
-        return hasattr(self.np, self.coeff_name(self.unknowns[0], phase, m, scaling))
+    # -- lines, conditions, seeds -----------------------------------------------------
+
+    def line(self, event: str) -> dict | None:
+        """The asymptotic line of ``event`` (manifest ``lines``), or None."""
+        return self.manifest["lines"].get(event)
+
+    def absent(self, event: str) -> str | None:
+        """Why the family has no ``event`` line at all (manifest ``absent``), or None."""
+        return self.manifest.get("absent", {}).get(event)
+
+    def condition(self, event: str) -> dict | None:
+        return self.manifest["conditions"].get(event)
+
+    @property
+    def events_with_lines(self) -> tuple[str, ...]:
+        """Every event the family can have a line of: those not declared absent."""
+        return tuple(e for e in ("fold", "graze", "pd", "plus1") if self.absent(e) is None)
+
+    def sibling(self, model: str) -> Family:
+        """The same family in another model (the PWL and impacting orbits of one type)."""
+        return get(self.family, model)
+
+    def seed(self, event: str, m: int, params) -> dict | None:
+        """The unknowns from a closed form at ``event`` (manifest ``seeds``), or None."""
+        name = self.manifest.get("seeds", {}).get(event)
+        if name is None:
+            return None
+        avail = {"delta": params.delta, "epsilon": params.eps, "beta": params.beta, "kappa": params.kappa, "m": m}
+        vals = call(getattr(self.np, name), **avail)
+        return {u: float(v) for u, v in zip(self.unknowns, vals)}
+
+    def from_impact(self, x_imp: dict, imp: Family, sigma) -> dict:
+        """PWL unknowns of the orbit whose κ → ∞ limit is the impacting orbit ``x_imp``:
+        each impact is mid-contact and every contact lasts σ (eqs. 34, 105-108)."""
+        events = []
+        for k in range(len(imp.walls)):
+            r = imp._of_event(k)
+            t, v = x_imp[r["time"]], x_imp[r["speed"]]
+            events.append({"t": t - sigma / 2, "v_in": v, "v_out": v, "duration": sigma})
+        return self.from_events(events)
 
     def seed_from_impact(self, phase: str, m: int, params) -> dict:
         """A PWL seed from the impacting orbit of the same type (section 6.2: the two agree
         to leading order, each impact time being mid-contact, eqs. 105-108)."""
-        imp = get(self.family, "impact")
+        imp = self.sibling("impact")
         x = {u: float(imp.expansion(u, phase, m, params)) for u in imp.unknowns}
-        sig = math.pi / math.sqrt(2 * params.kappa)  # eq. (34)
-        if self.family == "P10":
-            return dict(phi=x["phi"] - sig / 2, sigma=sig, va=x["v"], vb=x["v"])
-        return dict(phi=x["phi"] - sig / 2, psi=x["psi"] - sig / 2, sigma1=sig, sigma2=sig,
-                    v1=x["v1"], v2=x["v1"], v3=x["v2"], v4=x["v2"])
+        return self.from_impact(x, imp, math.pi / math.sqrt(2 * params.kappa))  # eq. (34)
 
     def param_args(self, params, m, flavour="np"):
-        vals = [params.delta, params.eps, params.beta] + ([params.kappa] if self.model == "pwl" else [])
+        """The arguments after the unknowns (manifest ``params``): δ, ε, β[, κ], m."""
+        avail = {"delta": params.delta, "epsilon": params.eps, "beta": params.beta, "kappa": params.kappa}
+        vals = [avail[a] for a in self.manifest["params"] if a != "m"]
         if flavour == "mp":
             import mpmath
             vals = [mpmath.mpf(x) for x in vals]
         return vals + [m]
 
 
-def available() -> list[Family]:
-    """Families whose generated modules exist (derive may not have emitted all yet)."""
+@lru_cache(maxsize=1)
+def _discovered() -> tuple[Family, ...]:
+    from . import generated
     out = []
-    for (fam, model), mod in REGISTRY.items():
-        try:
-            importlib.import_module(f"gearrattle.generated.{mod}_numpy")
-        except ImportError:
+    for info in sorted(pkgutil.iter_modules(generated.__path__), key=lambda i: i.name):
+        if not info.name.endswith("_numpy"):
             continue
-        out.append(Family(fam, model, mod))
-    return out
+        mod = importlib.import_module(f"gearrattle.generated.{info.name}")
+        if isinstance(getattr(mod, "MANIFEST", None), dict):
+            out.append(Family(info.name[: -len("_numpy")]))
+    return tuple(out)
+
+
+def available() -> list[Family]:
+    """Every family module derive emitted (those whose numpy flavour carries a MANIFEST)."""
+    return list(_discovered())
+
+
+def names() -> tuple[str, ...]:
+    """The families' short names, in discovery order."""
+    return tuple(dict.fromkeys(f.family for f in available()))
+
+
+def spelled() -> str:
+    """The families as a user may name them: "P10 (P(m,1,0)) or P11 (P(m,1,1))"."""
+    seen = {f.family: f.generic for f in available()}
+    return " or ".join(f"{k} ({v})" for k, v in seen.items())
+
+
+def resolve(text: str) -> str:
+    """The short name of the family ``text`` names (any spelling in :attr:`Family.names`)."""
+    key = _key(text)
+    for f in available():
+        if key in f.names:
+            return f.family
+    raise GearRattleError(f"family must be {spelled()} (got {text!r})")
 
 
 def get(family: str, model: str) -> Family:
-    fam = family.upper().replace("(", "").replace(")", "").replace(",", "")
-    fam = {"P10": "P10", "P11": "P11", "PM10": "P10", "PM11": "P11"}.get(fam, fam)
+    key = _key(family)
     for f in available():
-        if f.family == fam and f.model == model:
+        if key in f.names and f.model == model:
             return f
     known = sorted({f"{f.family} ({f.model})" for f in available()})
     raise GearRattleError(f"family must be one of {', '.join(known)} (got {family!r} with the {model} model)")
+
+
+def of_type(otype, model: str) -> Family | None:
+    """The family whose orbits at period ``otype.period`` have the type ``otype``, or None."""
+    for f in available():
+        if f.model == model and f.orbit_type(otype.period) == otype:
+            return f
+    return None

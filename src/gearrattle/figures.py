@@ -31,7 +31,8 @@ LINE_STYLE = {
 }
 EVENT_NAME = {"fold": "cyclic fold", "graze": "grazing", "pd": "period doubling", "plus1": "multiplier +1"}
 PHASE_NAME = {"in": "in-phase", "out": "out-of-phase", "both": "both branches"}
-FAMILY_LABEL = {"P10": "P(m,1,0)", "P11": "P(m,1,1)"}
+#: Colours of the families' columns in Fig. 17, in discovery order.
+FAMILY_COLOURS = ("tab:blue", "tab:red", "tab:green", "tab:purple")
 
 
 def _mpl():
@@ -71,7 +72,7 @@ def branch_stability(family: str, m: int, beta: float, kappa=None) -> dict:
         warnings.simplefilter("ignore")
         p = Params((eps + y) / (4 * math.pi), eps, beta, kappa)
         fam = families.get(family, p.model)
-        for phase in fam.np.PHASES:
+        for phase in fam.phases:
             try:
                 o = one_orbit(fam, m, phase, p)
             except Exception:  # a probe, not an answer: no label rather than no figure
@@ -294,7 +295,10 @@ def fig15_data(beta=FIG17["beta"], ms=(1, 2, 3, 4), n=160):
     (section 6.1.2), m in ``ms``; P(m,1,1) orbits are not counted. Each exists between
     its fold (eq. 68) and its grazing (eq. 71), both from the generated expansions.
     """
-    fam = families.get("P10", "impact").np
+    family = families.get("P10", "impact")  # the figure's own family: data, as in Figs. 9-14
+    fam = family.np
+    fold_fn = getattr(fam, family.line("fold")["function"])
+    graze_fn = family.line("graze")["function"]
     X = np.linspace(0, 16 * beta, n)[1:]  # ε
     Y = np.linspace(0, 16 * beta, n)[1:]  # 4πδ − ε
     E, Yg = np.meshgrid(X, Y)
@@ -302,12 +306,12 @@ def fig15_data(beta=FIG17["beta"], ms=(1, 2, 3, 4), n=160):
     count = np.zeros_like(E, dtype=int)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         for m in ms:
-            fold = sum(c * D**k for k, c in enumerate(fam.fold_eps_coeffs(m)))
+            fold = sum(c * D**k for k, c in enumerate(fold_fn(m)))
             parity = "odd" if m % 2 else "even"
-            g = getattr(fam, f"graze_beta_out_{parity}_coeffs")(E / D, m)
+            g = getattr(fam, graze_fn.format(phase="out", parity=parity))(E / D, m)
             graze = sum(c * D**k for k, c in enumerate(g))
             count += ((E > fold) & (beta > graze)).astype(int)
-    return dict(eps=X, y=Y, count=count, beta=beta, ms=tuple(ms), family="P10", phase="out")
+    return dict(eps=X, y=Y, count=count, beta=beta, ms=tuple(ms), family=family.family, phase="out")
 
 
 def draw_fig15(d):
@@ -387,7 +391,7 @@ def draw_fig17(d):
     from matplotlib.transforms import blended_transform_factory
 
     pan = d["panels"]
-    cols = [f for f in ("P10", "P11") if any(p["family"] == f for p in pan)] or ["P10"]
+    cols = [f for f in families.names() if any(p["family"] == f for p in pan)] or list(families.names()[:1])
     ms = sorted({p["m"] for p in pan if p["family"]}) or [1]
     silent = [p for p in pan if p["family"] is None]
     nrow = len(ms) + (1 if silent else 0)
@@ -420,13 +424,13 @@ def draw_fig17(d):
             hit = [p for p in pan if p["family"] == f and p["m"] == m]
             if not hit:
                 ax.set_axis_off()
-                ax.text(0.5, 0.5, f"no stable {FAMILY_LABEL[f].replace('m', str(m))} here", ha="center",
+                ax.text(0.5, 0.5, f"no stable {families.get(f, 'impact').label(m)} here", ha="center",
                         transform=ax.transAxes, fontsize=8)
                 continue
             p = hit[0]
             ok = "✓" if p["attractor"] == p["seed"] else "✗"
             panel(ax, p, f"{p['seed']}, {PHASE_NAME[p['phase']]} (stable) → simulated: {p['attractor']} {ok}",
-                  "tab:blue" if f == "P10" else "tab:red")
+                  FAMILY_COLOURS[j % len(FAMILY_COLOURS)])
     if silent:
         ax = fig.add_subplot(gs[nrow - 1, :])
         p = silent[0]

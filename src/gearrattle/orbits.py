@@ -1,11 +1,19 @@
 """Rattling periodic orbits at given parameters: existence, stability, a-posteriori check.
 
 For each family the generated δ-expansions give a first answer (``method =
-"asymptotic"``); the exact gluing equations f(x, p) = 0 are then solved with
-``mpmath.findroot`` seeded by it (``method = "exact"`` reports those digits). The
-conditions f = 0 are only necessary (section 5.2): every orbit reported here has also
-been checked a posteriori — each leg stays in the regime its itinerary names, with
-no extra boundary crossing — and an orbit that fails the check is not reported.
+"asymptotic"``) and the seed of the one solver for every orbit type
+(:func:`gearrattle.engine.solve`): the expansion's unknowns become the orbit's events
+through the roles the family's manifest gives them (:meth:`Family.events`), the engine
+solves the gluing equations of that itinerary exactly, checks the root a posteriori —
+each leg stays in the regime its itinerary names, with no extra boundary crossing —
+and gives its Floquet multipliers; the paper's unknowns (φ, v, …) are read back from
+the engine's events by the same roles (``method = "exact"`` reports those digits). The
+conditions f = 0 are only necessary (section 5.2): an orbit that fails the check is not
+reported.
+
+:func:`solve_exact` solves the family module's own gluing equations instead: the
+system the family's bifurcation conditions are appended to (loci), and the exact root
+the expansions are checked against (check).
 """
 
 from __future__ import annotations
@@ -15,7 +23,7 @@ from dataclasses import dataclass, field
 import mpmath
 import numpy as np
 
-from . import families
+from . import engine, families
 from .errors import GearRattleError
 from .admissibility import check_itinerary
 from .generated import model_numpy as flow_np
@@ -28,7 +36,8 @@ class Orbit:
 
     Fields:
 
-    * ``family`` ("P10" = P(m,1,0), "P11" = P(m,1,1)), ``model`` ("impact" or "pwl"),
+    * ``family`` (the short name of its family module's manifest, e.g. "P10" for
+      P(m,1,0)), ``model`` ("impact" or "pwl"),
       ``m`` (period in forcing periods), ``phase`` ("in" or "out": the two branches of
       each type, section 6.1; out-of-phase P(m,1,0) impacts near t = m/2 + k);
     * ``values``: unknown name → float, the family's unknowns named as in the paper —
@@ -43,7 +52,8 @@ class Orbit:
     * ``multipliers``: the two Floquet multipliers (complex), largest modulus first,
       always from the exact root; ``as_json`` writes each as ``[re, im]``;
     * ``stable``: both |multipliers| < 1; ``verified``: the exact root passed the
-      itinerary check, whose note is ``check``.
+      itinerary check, whose note is ``check``;
+    * ``orbit``: the engine's :class:`~gearrattle.engine.ExactOrbit` it was solved as.
 
     All quantities are non-dimensional (eq. 13): time in forcing periods, y the
     relative rotation (walls at y = ±β), speeds dy/dt.
@@ -62,10 +72,11 @@ class Orbit:
     exact: dict = field(default_factory=dict)  # unknown name → mpf, when solved exactly
     #: The exact itinerary check of the exact root (admissibility.py): margin, turning points.
     admissibility: object = None
+    orbit: object = None
 
     @property
     def type(self) -> str:
-        return families.LABELS[self.family].format(m=self.m)
+        return families.get(self.family, self.model).label(self.m)
 
     def unknowns(self) -> dict:
         """The exact root where solved (mpf), else ``values``."""
@@ -109,7 +120,8 @@ class Orbit:
 
 def solve_exact(fam: families.Family, m: int, phase: str, params: Params, seed: dict | None = None,
                 digits: int = 30):
-    """Root of the exact gluing equations near the asymptotic orbit, at ``digits`` digits."""
+    """Root of the family module's own gluing equations near the asymptotic orbit, at
+    ``digits`` digits (no itinerary check: see :func:`solve` for the verified orbit)."""
     if seed is None:
         seed = {u: fam.expansion(u, phase, m, params) for u in fam.unknowns}
     with mpmath.workdps(digits + 10):
@@ -177,7 +189,7 @@ def leg_data(fam, x: dict, m: int, params: Params):
     """(regime, entry time, y, y', duration) for each leg of the orbit."""
     vals = fam.np.legs(*[float(x[u]) for u in fam.unknowns], *fam.param_args(params, m))
     vals = [float(v) for v in vals]
-    return [(reg, *vals[4 * i: 4 * i + 4]) for i, reg in enumerate(fam.np.LEG_REGIMES)]
+    return [(leg["regime"], *vals[4 * i: 4 * i + 4]) for i, leg in enumerate(fam.manifest["legs"])]
 
 
 def verify_itinerary(fam, x: dict, m: int, params: Params, digits: int = 30, grazing: bool = False) -> tuple[bool, str]:
@@ -217,7 +229,7 @@ def multipliers(fam, x: dict, m: int, params: Params, exact=False):
 
 def orbits(params: Params, m_max: int = 4, exact: bool = False, digits: int = 30,
            family: str | None = None, progress=None, refused: list | None = None) -> list[Orbit]:
-    """Every P(m,1,0) / P(m,1,1) orbit (m ≤ m_max, in- and out-of-phase) that exists here.
+    """Every orbit of every family (m ≤ m_max, each phase) that exists here.
 
     Roots of the gluing equations whose trajectory fails the exact itinerary check are
     not orbits; with ``refused`` (a list) they are reported there with the reason.
@@ -226,15 +238,15 @@ def orbits(params: Params, m_max: int = 4, exact: bool = False, digits: int = 30
     m_max = whole("m_max", m_max, 1, 64)
     digits = whole("digits", digits, 15, 1000)
     out = []
-    fams = [f for f in families.available() if f.model == params.model and (family is None or f.family == family)]
-    if family is not None and not fams:
-        families.get(family, params.model)  # raises with the list of what exists
-    total, done = sum(len(f.np.PHASES) for f in fams) * m_max, 0
+    if family is not None:
+        family = families.get(family, params.model).family  # any accepted spelling; raises with the list
+    fams = [f for f in families.available() if f.model == params.model and family in (None, f.family)]
+    total, done = sum(len(f.phases) for f in fams) * m_max, 0
     if progress is not None:
         progress(0, total)
     for fam in fams:
         for m in range(1, m_max + 1):
-            for phase in fam.np.PHASES:
+            for phase in fam.phases:
                 orb = one_orbit(fam, m, phase, params, exact, digits, refused)
                 if orb is not None:
                     out.append(orb)
@@ -242,6 +254,26 @@ def orbits(params: Params, m_max: int = 4, exact: bool = False, digits: int = 30
                 if progress is not None:
                     progress(done, total)
     return out
+
+
+def solve(fam, m: int, params: Params, seed: dict, digits: int = 30):
+    """The verified exact orbit near ``seed`` (the family's unknowns), by the engine:
+    (unknowns as mpf, :class:`~gearrattle.engine.ExactOrbit`). Raises
+    :class:`gearrattle.engine.NoOrbit` (no root, or a root the exact check refuses)."""
+    events = fam.events(seed)
+    eo = engine.solve(events, m, params, digits=digits)
+    # The engine orders the events by time (a stable sort, as here): its j-th is ours order[j].
+    order = sorted(range(len(events)), key=lambda k: events[k].t)
+    stride = 2 if eo.shooting.impacting else 4
+    per = [None] * len(events)
+    with mpmath.workdps(digits + 10):
+        for j, k in enumerate(order):
+            xs = eo.x[stride * j: stride * (j + 1)]
+            if stride == 2:
+                per[k] = {"t": xs[0], "v_in": xs[1], "v_out": xs[1]}
+            else:
+                per[k] = {"t": xs[0], "v_in": xs[1], "v_out": xs[3], "duration": xs[2] - xs[0]}
+    return fam.from_events(per), eo
 
 
 def one_orbit(fam, m, phase, params, exact=False, digits=30, refused: list | None = None) -> Orbit | None:
@@ -254,40 +286,39 @@ def one_orbit(fam, m, phase, params, exact=False, digits=30, refused: list | Non
             asym = {u: fam.expansion(u, phase, m, params) for u in fam.unknowns}
         else:
             asym = fam.seed_from_impact(phase, m, params)
+        if not all(np.isfinite(float(v)) for v in asym.values()):
+            return None
     except (ZeroDivisionError, ValueError, OverflowError, GearRattleError):
         return None
-    if not all(np.isfinite(float(v)) for v in asym.values()):
-        return None
     try:
-        ex = solve_exact(fam, m, phase, params, asym, digits if exact else 20)
-    except NoOrbit:
-        return None
-    if not _same_branch(fam, asym, ex, params):
-        return None  # findroot wandered to another orbit type's root: not this branch
-    adm = check_itinerary(fam, ex, m, params, digits=digits if exact else 20)
-    if not adm.ok:
-        if refused is not None:
+        ex, eo = solve(fam, m, params, asym, digits if exact else 20)
+    except engine.NoOrbit as exc:
+        if exc.admissibility is not None and refused is not None:
             refused.append({"type": fam.label(m), "phase": phase, "model": fam.model,
-                            "reason": adm.reason, "message": adm.message})
+                            "reason": exc.reason, "message": exc.admissibility.message})
         return None
+    except GearRattleError:
+        return None  # a seed the engine cannot start from (events spanning a period): no orbit here
+    if not _same_branch(fam, asym, ex):
+        return None  # Newton wandered to another orbit type's root: not this branch
     # Without a generated expansion there is no asymptotic answer to report: say so.
     use_exact = exact or not has_exp
     values = ex if use_exact else asym
     # Stability always from the verified exact root: the monodromy is far more sensitive
     # than the orbit — Φ₂(σ) turns by ωσ with ω ~ √(2κ), so an O(δ²) error in a contact
     # time is an O(1) error in the PWL multipliers (P(m,1,1) is expanded to δ¹ only).
-    lam = multipliers(fam, ex, m, params, exact=True)
-    stable = max(abs(z) for z in lam) < 1
     method = "exact" if exact else ("asymptotic" if has_exp else "exact (seeded by the impacting orbit)")
-    return Orbit(fam.family, fam.model, m, phase, {k: float(v) for k, v in values.items()}, lam, stable,
-                 method, True, adm.message, ex, adm)
+    adm = eo.admissibility
+    return Orbit(fam.family, fam.model, m, phase, {k: float(v) for k, v in values.items()}, eo.multipliers,
+                 eo.stable, method, True, adm.message, ex, adm, eo)
 
 
-def _same_branch(fam, asym, ex, params) -> bool:
-    """The exact root lies near the seed: phases agree to within the seed's own accuracy."""
+def _same_branch(fam, asym, ex) -> bool:
+    """The exact root lies near the seed: event times agree to within the seed's own
+    accuracy, and every other unknown to half its size."""
     for u in fam.unknowns:
         a, e = float(asym[u]), float(ex[u])
-        if u.startswith(("phi", "psi")):
+        if u in fam.times:
             if abs(a - e) > 0.25:
                 return False
         elif abs(a - e) > 0.5 * max(abs(a), abs(e)) + 1e-300:

@@ -65,7 +65,24 @@ ORBIT = {
     "check?": str,                    # the itinerary check's note, in words
     "t0?": NUMBER,                    # engine orbits: the strobe origin the events' t are measured from
     "strobe?": [NUMBER],              # engine orbits: [y, y'] at t0
+    "certificate?": object,           # --certify: CERTIFICATE (ball-arithmetic proofs, certify.py)
 }
+
+#: --certify (certify.py): every enclosure a string "midpoint ± radius" (the ball contains it).
+CERT_LEG = {"regime": OneOf("freeplay", "contact_plus", "contact_minus"), "wall": OneOf("+", "-"),
+            "t_in": str, "duration": str, "v_in": str, "v_out": str, "y_range": [str], "pieces": int}
+CERTIFICATE = {
+    "certified": bool, "prec": int, "failed": Null(OneOf("root", "admissibility", "stability")),
+    "message": str, "seconds": NUMBER,
+    "params": {"delta": str, "eps": str, "beta": str, "kappa?": str, "convention": OneOf("decimal", "binary")},
+    "root": {"certified": bool, "message": str, "method": str, "contraction?": str, "unknowns?": {"*": str},
+             "box?": {"*": str}, "box_radius?": str, "failed_unknowns?": [str]},
+    "admissibility": Null({"certified": bool, "message": str, "legs?": [CERT_LEG], "reason?": str, "leg?": int}),
+    "stability": Null({"certified": bool, "message": str, "verdict": OneOf("stable", "unstable", "undecided"),
+                       "trace": str, "det": str, "multipliers": [[str]], "moduli": [str], "inside": [bool],
+                       "outside": [bool]}),
+}
+ORBIT["certificate?"] = CERTIFICATE
 
 SILENT = {"exists": bool, "eps_max": NUMBER, "note?": str}
 
@@ -94,6 +111,17 @@ COMMANDS = {
                                                "evidence": str, "verdict": str, "kind": str,
                                                "disagrees": bool}]},
     "orbit": {"digits": int, "orbit": ORBIT},
+    # continue: the parameter's name is the key of its value in each point and event.
+    "continue": {"param": OneOf("eps", "delta", "beta", "kappa", "r"), "to": NUMBER, "digits": int,
+                 "branch": [{"orbit": ORBIT, "*": NUMBER}],
+                 "events": [{"kind": OneOf("fold", "period-doubling", "grazing"), "exact": str, "orbit": ORBIT,
+                             "*": NUMBER}],
+                 "end": str,
+                 "curve?": {"kind": OneOf("fold", "period-doubling", "grazing"), "params": [str], "to": NUMBER,
+                            "points": [{"orbit": ORBIT, "*": NUMBER}],
+                            "codim2": [{"kind": str, "curves": [str], "exact": {"*": str}, "orbit": ORBIT,
+                                        "*": NUMBER}],
+                            "end": str}},
     "simulate": {"attractor": str, "attractor_reason": str, "status": str,
                  "final": {"t": NUMBER, "y": NUMBER, "dy": NUMBER},
                  "events_total": int, "event_counts": {"*": int}, "classification": dict,

@@ -58,3 +58,30 @@ def phi3_float(a: float) -> float:
             acc = acc * a + c
         return acc
     return (math.expm1(a) - a - a * a / 2) / (a * a * a)
+
+
+def arb_phi3(a):
+    """φ₃ enclosed in a python-flint ``arb`` ball (generated arb flavour, gearrattle.certify).
+
+    For |a| ≤ 2 (every point of the ball): the Taylor sum Σ_{k<K} aᵏ/(k+3)! plus the tail
+    as a radius, |Σ_{k≥K} aᵏ/(k+3)!| ≤ |a|ᴷ/(K+3)! · 1/(1 − |a|/(K+4)) ≤ 2|a|ᴷ/(K+3)!, with K
+    taken so that the tail is below 2^−prec relative to φ₃ ≥ 1/24 there; elsewhere the closed
+    form, which does not cancel for |a| > 2 (the ball then excludes 0)."""
+    from flint import arb, ctx
+
+    a = arb(a)
+    m = a.abs_upper()
+    if m <= 2:
+        prec = ctx.prec
+        acc, term, k = arb(0), arb(1) / 6, 0
+        bound = arb(1) / 6  # |a|^k/(k+3)! at |a| = m
+        while True:
+            acc += term
+            k += 1
+            term = term * a / (k + 3)
+            bound = bound * m / (k + 3)
+            if bound.upper() * 2 < arb(2) ** (-prec - 8):
+                break
+        tail = (2 * bound).upper()
+        return acc + arb(0, tail)
+    return (a.exp() - 1 - a - a * a / 2) / a**3
