@@ -1,0 +1,1088 @@
+"""The compiled event kernel: eq. (14) advanced event by event for many starts at once.
+
+    y'' + δy' + 2B(y, β, κ) = 4πδ + ε cos 2πt,     regimes (15)-(17),
+
+or, with ``kappa=None``, the impacting limit κ → ∞ with restitution y' ↦ −r·y' at
+|y| = β. It runs the algorithm of :mod:`gearrattle.simulation` (``_Engine``) step for
+step, compiled with numba: one flat loop over the events of each trajectory, plain
+arrays in and out, trajectories spread over the cores with ``numba.prange``. What the
+Python driver :func:`run_kernel` adds: validation, the derived constants, the output
+arrays and their interpretation (:class:`KernelResult`). numba is imported on the first
+call only; ``import gearrattle.kernel`` stays cheap.
+
+The legs are the closed-form flows that derive/ emits (``generated/model_math.py``:
+``freeplay_state``, ``contact_plus_state``, ``contact_minus_state``, the flow
+Jacobians, ``impact_saltation_*_r``, ``silent_offset``/``silent_amplitude``), compiled
+as they are: each is rebound to a φ₃ (``gearrattle.special.phi3_float``) compiled from
+the same code, so no formula is transcribed here. Every leg is evaluated from its entry
+point, so no error accumulates inside a leg.
+
+No crossing is stepped over. The certificate of each branch, and why it suffices:
+
+* **freeplay, convex** (:func:`_freeplay_leg`, ``amin > 0``): on a window of W periods
+  |y'| ≤ |y'_k| + F₀W, so y'' = F − δy' lies in [a_min, a_max] with a_min = F_min − δ·vmax,
+  a_max = F₀ + δ·vmax. With a_min > 0 (eq. 37, ε < 4πδ with damping bounded) y is convex:
+  at most one turning point, each level ±β crossed at most once on each side of it. The
+  quadratic envelopes y_k + v_kσ + a_{min,max}σ²/2 give the earliest and latest time of
+  each crossing; a level the earliest-time envelope cannot reach inside the window is not
+  crossed there. When the turning point's height is ambiguous, y' (monotone, y'' > 0) is
+  solved for its zero in the bracket the envelopes give and y is evaluated there.
+* **freeplay, general** (``amin ≤ 0``): the same envelopes still bound y, so the step to
+  the first time either envelope can touch ±β is *safe* (no crossing inside it). A crossing
+  is accepted only in a bracket [earliest, latest] on which y' provably keeps its sign
+  (v_k + a_{min|max}·σ of one sign), i.e. exactly one zero.
+* **contact, fast path** (:func:`_contact_leg`, entry): the exit zero s* of g = ±(y ∓ β)
+  is found from the half period π/ω. g vanishes at 0 and s*; with |g''''| ≤ G4 the cubic
+  Hermite interpolant through both zeros differs from g by at most G4 s⁴/384, and the
+  interpolant has no interior zero when min(|g'(0)|, |g'(s*)|) > G4 s*³/96: then g ≠ 0 on
+  (0, s*), so s* is the first exit.
+* **contact, general** (:func:`_contact_general`): steps of a third of π/ω, with the
+  Hermite interpolation bounds |g − H| ≤ G4h⁴/384, |g' − H'| ≤ G5h⁴/384 (a conservative
+  bound): "no zero" when min H − err > 0, "exactly one zero" when g changes sign and g'
+  keeps its sign; otherwise bisect. G_n ≥ |g⁽ⁿ⁾| come from the regime ODE and the energy
+  E = g'² + 2κg² with √E(s) ≤ √E(0) + F₀s.
+* **permanent contact** (:func:`_permanent`): g = p + u with p the periodic (silent)
+  solution of Sec. 3 (eqs. 18-22, its fixed point from the generated one-period flow and
+  Jacobian) and |u(s)| ≤ R e^{−δs/2}; R < min p proves g > 0 for ever: the leg outlasts the
+  run (flag ``permanent``).
+* **sticking** (impacting model): a rebound whose excursion v²/2a is below the resolution
+  of y near β is the Zeno limit of r < 1: held on the wall while the drive pushes into it,
+  released where ±F(t) changes sign (needs ε > 4πδ, never under eq. 23).
+
+Crossing times come from the same safeguarded Halley / degree-5 Taylor iterations as the
+scalar engine, with the same acceptance tests, so both paths agree to rounding.
+
+Outputs per trajectory: final (t, y, y'), status, event counts per kind and wall
+(:data:`COUNT_COLUMNS`), stroboscopic samples (y, y') at integer t from a given k, and
+optionally the product of flow Jacobians and saltation matrices (eqs. 45, 47, 49-52; the
+PWL field is continuous across |y| = β, so its saltations are the identity), kept
+normalised with its log-scale apart (Lyapunov exponents over 10⁶ periods overflow
+otherwise), and the first events themselves.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import threading
+import types
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .params import FIG17
+
+__all__ = ["run_kernel", "KernelResult", "COUNT_COLUMNS", "STATUS", "compile_kernel"]
+
+_INF = math.inf
+#: Same constants as the scalar engine (gearrattle.simulation): the window of the
+#: freeplay envelopes, Halley's acceptance (relative to the leg's time scale), ulp(1).
+_WINDOW = 4.0
+_ACCEPT = 1e-6
+_ULP = 2.0**-52
+
+FREEPLAY, CONTACT_PLUS, CONTACT_MINUS, STUCK_PLUS, STUCK_MINUS = 0, 1, -1, 2, -2
+
+#: Event kinds, in the order of gearrattle.simulation.EVENT_KINDS; an event's code is
+#: 2·kind + (0 at +β, 1 at −β), and the columns of ``counts`` follow it.
+KINDS = ("impact", "contact_entry", "contact_exit", "stick", "release")
+COUNT_COLUMNS = tuple(f"{k}{s}" for k in KINDS for s in "+-")
+
+#: Status codes; the texts are those of simulation.Trajectory.status.
+STATUS = ("ok", "max_events",
+          "stalled: freeplay leg did not resolve (grazing at rounding level)",
+          "stalled: turning point not found",
+          "stalled: freeplay crossing: root finder failed",
+          "stalled: contact exit: root finder failed",
+          "stalled: contact leg did not resolve (sticking near grazing)",
+          "stalled: events without time advance (Zeno)")
+_ST_OK, _ST_MAX, _ST_FP_GRAZE, _ST_TURN, _ST_FP_ROOT, _ST_CT_ROOT, _ST_CT_STICK, _ST_ZENO = range(8)
+
+# Leg outcomes.
+_FOUND, _NONE, _STALL, _PERM = 0, 1, 2, 3
+
+# Layout of the parameter vector P handed to every compiled function.
+(P_D, P_E, P_B, P_K, P_R, P_F0, P_FMIN, P_F1, P_F2, P_F3, P_FOURPID, P_TWOPI, P_K2, P_OMEGA,
+ P_HALF, P_POFF, P_PAMP, P_IMPACT, P_PI) = range(19)
+_NP = 19
+
+# Generated flows, bound to their compiled versions by compile_kernel() (numba resolves
+# globals when it compiles, i.e. at the first call, after the binding).
+_fp = _cp = _cm = _fpj = _cj = _salt_p = _salt_m = None
+
+
+# --------------------------------------------------------------------------- helpers
+def _first_pos_root(c, b, h):
+    """Smallest σ > 0 with c + bσ + hσ² = 0 (∞ if none); c == 0 excludes σ = 0."""
+    if h == 0:
+        if b == 0:
+            return _INF
+        r = -c / b
+        return r if r > 0 else _INF
+    if c == 0:
+        r = -b / h
+        return r if r > 0 else _INF
+    disc = b * b - 4 * h * c
+    if disc < 0:
+        return _INF
+    sq = math.sqrt(disc)  # = disc**0.5 of the scalar engine: both correctly rounded, disc ≥ 0
+    q = -(b + sq) / 2 if b >= 0 else -(b - sq) / 2
+    r1 = q / h
+    r2 = c / q if q != 0 else _INF
+    best = _INF
+    if r1 > 0:
+        best = r1
+    if 0 < r2 < best:
+        best = r2
+    return best
+
+
+def _cubic_range(a, b, ga, gpa, gb, gpb):
+    """(min, max) of the cubic Hermite interpolant of (g, g') at a, b over [a, b]."""
+    h = b - a
+    d = gb - ga
+    c2 = 3 * d - (2 * gpa + gpb) * h
+    c3 = -2 * d + (gpa + gpb) * h
+    lo = ga if ga < gb else gb
+    hi = gb if ga < gb else ga
+    A, B, C = 3 * c3, 2 * c2, gpa * h
+    n = 0
+    t1 = 0.0
+    t2 = 0.0
+    if A == 0:
+        if B != 0:
+            t1 = -C / B
+            n = 1
+    else:
+        disc = B * B - 4 * A * C
+        if disc >= 0:
+            sq = math.sqrt(disc)  # = disc**0.5 of the scalar engine: both correctly rounded, disc ≥ 0
+            q = -(B + sq) / 2 if B >= 0 else -(B - sq) / 2
+            if q != 0:
+                t1 = q / A
+                t2 = C / q
+                n = 2
+            else:
+                n = 1
+    for i in range(n):
+        tau = t1 if i == 0 else t2
+        if 0 < tau < 1:
+            v = ga + (gpa * h + (c2 + c3 * tau) * tau) * tau
+            if v < lo:
+                lo = v
+            if v > hi:
+                hi = v
+    return lo, hi
+
+
+def _forcing(P, t):
+    return P[P_FOURPID] + P[P_E] * math.cos(P[P_TWOPI] * t)
+
+
+def _contact_state(sgn, t0, s, y0, v0, P):
+    if sgn > 0:
+        return _cp(t0, s, y0, v0, P[P_D], P[P_E], P[P_B], P[P_K])
+    return _cm(t0, s, y0, v0, P[P_D], P[P_E], P[P_B], P[P_K])
+
+
+def _state(regime, t, s, y, v, P):
+    """(y, y') at t + s on the leg of ``regime`` entered at t in (y, v)."""
+    if regime == FREEPLAY:
+        return _fp(t, s, y, v, P[P_D], P[P_E])
+    if regime == CONTACT_PLUS or regime == CONTACT_MINUS:
+        return _contact_state(regime, t, s, y, v, P)
+    return y, v  # stuck: the wall holds the state
+
+
+def _ev3(mode, sgn, t0, s, y0, v0, P):
+    """(g, g', g'', y, v) for the Halley iteration.
+
+    mode 0: g = y' of a freeplay leg (its turning point); mode 1: g = ±(y ∓ β) of a
+    contact leg at ±β. Higher derivatives from the regime ODE.
+    """
+    d, e, tp, fourpid = P[P_D], P[P_E], P[P_TWOPI], P[P_FOURPID]
+    if mode == 0:
+        y, v = _fp(t0, s, y0, v0, d, e)
+        a = fourpid + e * math.cos(tp * (t0 + s)) - d * v
+        j = -tp * e * math.sin(tp * (t0 + s)) - d * a
+        return v, a, j, y, v
+    y, v = _contact_state(sgn, t0, s, y0, v0, P)
+    g = sgn * (y - sgn * P[P_B])
+    gp = sgn * v
+    gpp = sgn * (fourpid + e * math.cos(tp * (t0 + s))) - d * gp - P[P_K2] * g
+    return g, gp, gpp, y, v
+
+
+def _ev2(mode, sgn, level, t0, s, y0, v0, P):
+    """(g, g', y, v) for the Taylor iteration: mode 0 freeplay g = y − level, mode 1 contact."""
+    if mode == 0:
+        y, v = _fp(t0, s, y0, v0, P[P_D], P[P_E])
+        return y - level, v, y, v
+    y, v = _contact_state(sgn, t0, s, y0, v0, P)
+    return sgn * (y - sgn * P[P_B]), sgn * v, y, v
+
+
+def _dv(gp, gpp, step, v):
+    # y' of g is ±v; g'' = ±a, so Δv = ±gpp·step has the sign of gp/v.
+    sgn = 1.0 if (gp > 0) == (v > 0) else -1.0
+    return sgn * gpp * step
+
+
+def _root(mode, sgn, t0, y0, v0, P, lo, hi, s, scale, lo_sign):
+    """Safeguarded Halley iteration for a zero of g in [lo, hi] (simulation._Engine._root).
+
+    Returns (ok, s, v) with v the velocity at the zero.
+    """
+    tol = _ACCEPT * scale
+    ulp_tol = 8 * _ULP
+    if not (lo < s < hi):
+        s = (lo + hi) / 2 if hi != _INF else lo + scale
+    for _ in range(200):
+        g, gp, gpp, y, v = _ev3(mode, sgn, t0, s, y0, v0, P)
+        if g == 0:
+            return True, s, v
+        if (g > 0) == (lo_sign > 0):
+            lo = s
+        else:
+            hi = s
+        step = _INF
+        if gp != 0:
+            newt = -g / gp
+            den = 1 - newt * gpp / (2 * gp)
+            step = newt / den if den > 0.5 else newt  # Halley; Newton if unsafe
+        new = s + step
+        bisected = False
+        if not (lo < new < hi):
+            new = (lo + hi) / 2 if hi != _INF else s + (s - lo) + scale
+            step = new - s
+            bisected = True
+        if not bisected and (abs(step) <= tol or abs(step) <= ulp_tol * abs(s)):
+            return True, new, v + _dv(gp, gpp, step, v)
+        if hi != _INF and hi - lo <= ulp_tol * abs(hi):
+            return True, new, v
+        s = new
+    return False, s, 0.0
+
+
+def _taylor_root(mode, sgn, level, sgnF, k2, t0, y0, v0, P, lo, hi, s, lo_sign):
+    """Zero of g in [lo, hi] by local degree-5 Taylor steps (simulation._Engine._taylor_root).
+
+    g and g' from the flow, g⁽ⁿ⁾ = ±F⁽ⁿ⁻²⁾ − δg⁽ⁿ⁻¹⁾ − 2κg⁽ⁿ⁻²⁾ from the regime ODE; a step
+    is accepted when the truncation |g⁽⁶⁾|Δ⁶/720 moves the zero by ≲ ulp(t) and g' by
+    ≲ ulp(g'). Returns (ok, s, v).
+    """
+    d, e, tp, fourpid = P[P_D], P[P_E], P[P_TWOPI], P[P_FOURPID]
+    eps_t = 4 * _ULP
+    ae = abs(e)
+    tp2 = tp * tp
+    tp4 = tp2 * tp2
+    if not (lo < s < hi):
+        s = (lo + hi) / 2
+    for _ in range(60):
+        g0, g1, y, v = _ev2(mode, sgn, level, t0, s, y0, v0, P)
+        ph = tp * (t0 + s)
+        c, sn = math.cos(ph), math.sin(ph)
+        f0 = sgnF * (fourpid + e * c)
+        f1 = -sgnF * tp * e * sn
+        f2 = -sgnF * tp2 * e * c
+        f3 = sgnF * tp2 * tp * e * sn
+        f4 = sgnF * tp4 * e * c
+        g2 = f0 - d * g1 - k2 * g0
+        g3 = f1 - d * g2 - k2 * g1
+        g4 = f2 - d * g3 - k2 * g2
+        g5 = f3 - d * g4 - k2 * g3
+        g6 = f4 - d * g5 - k2 * g4
+        if g0 == 0:
+            return True, s, v
+        if (g0 > 0) == (lo_sign > 0):
+            lo = s
+        else:
+            hi = s
+        if g1 == 0:
+            x = _INF
+        else:
+            a2, a3, a4, a5 = g2 / 2, g3 / 6, g4 / 24, g5 / 120
+            x = -g0 / g1
+            for _k in range(8):
+                p = g0 + x * (g1 + x * (a2 + x * (a3 + x * (a4 + x * a5))))
+                dp = g1 + x * (2 * a2 + x * (3 * a3 + x * (4 * a4 + x * 5 * a5)))
+                if dp == 0:
+                    break
+                dx = p / dp
+                x = x - dx
+                if abs(dx) <= eps_t * abs(x):
+                    break
+        new = s + x
+        # Inclusive, as in the scalar engine: a converged step can round onto the end.
+        if lo <= new <= hi:
+            ax = abs(x)
+            x4 = ax * ax * ax * ax
+            c6 = abs(g6) + tp4 * ae
+            ag1 = abs(g1)
+            if (c6 * x4 * ax * ax / 720 <= eps_t * ag1 * (abs(t0) + abs(new) + ax) * 0.25
+                    and c6 * x4 * ax / 120 <= eps_t * ag1):
+                vv = g1 + x * (g2 + x * (g3 / 2 + x * (g4 / 6 + x * g5 / 24)))
+                return True, new, (vv if (g1 > 0) == (v > 0) or v == 0 else -vv)
+        else:
+            new = (lo + hi) / 2 if hi != _INF else 2 * s - lo
+        if hi != _INF and hi - lo <= eps_t * (abs(hi) + abs(t0)):
+            return True, new, v
+        s = new
+    return False, s, 0.0
+
+
+# --------------------------------------------------------------------------- freeplay leg
+def _freeplay_guess(t0, sk, yk, vk, level, lo, hi, P):
+    """Start of the crossing iteration: the undamped surrogate of eq. (16), 4 Newton steps."""
+    d, e, twopi = P[P_D], P[P_E], P[P_TWOPI]
+    tk = t0 + sk
+    ck, sn = math.cos(twopi * tk), math.sin(twopi * tk)
+    a0 = P[P_FOURPID] - d * vk
+    c4 = e / (twopi * twopi)
+    sigma = (lo + hi) / 2 - sk if hi != _INF else lo - sk
+    lo_, hi_ = lo - sk, hi - sk
+    for _ in range(4):
+        ph = twopi * (tk + sigma)
+        f = yk - level + vk * sigma + a0 * sigma * sigma / 2 + c4 * (ck - math.cos(ph) - twopi * sigma * sn)
+        fp_ = vk + a0 * sigma + e * (math.sin(ph) - sn) / twopi
+        if fp_ == 0:
+            break
+        new = sigma - f / fp_
+        if not (lo_ <= new <= hi_):
+            break
+        sigma = new
+    return sk + sigma
+
+
+def _freeplay_root(t0, y0, v0, level, side, lo, hi, guess, lo_sign, P):
+    if hi <= lo:
+        # Degenerate bracket (crossing known to rounding): take it.
+        y, v = _fp(t0, lo, y0, v0, P[P_D], P[P_E])
+        return _FOUND, lo, side, v
+    ok, s, v = _taylor_root(0, 1, level, 1.0, 0.0, t0, y0, v0, P, lo, hi, guess, lo_sign)
+    if not ok:
+        return _STALL, 0.0, _ST_FP_ROOT, 0.0
+    return _FOUND, s, side, v
+
+
+def _freeplay_leg(t0, y0, v0, s_end, P):
+    """First crossing |y| = β of the freeplay leg (t0, y0, v0), eq. (16), by s_end.
+
+    Returns (outcome, s, side, v); with outcome _STALL, ``side`` is the status code.
+    Envelopes over windows of _WINDOW + 4|y'_k|/F_min periods, as the scalar engine.
+    """
+    d, e, b = P[P_D], P[P_E], P[P_B]
+    F0, Fmin = P[P_F0], P[P_FMIN]
+    sk, yk, vk = 0.0, y0, v0
+    win_k = 4 / Fmin if Fmin > 0 else 0.0
+    guard = 0
+    while True:
+        guard += 1
+        if guard > 100000:
+            return _STALL, 0.0, _ST_FP_GRAZE, 0.0
+        W = s_end - sk
+        if W <= 0:
+            return _NONE, 0.0, 0, 0.0
+        avk = vk if vk >= 0 else -vk
+        Wc = _WINDOW + win_k * avk
+        capped = W > Wc
+        if capped:
+            W = Wc
+        w_end = sk + W
+        vmax = avk + F0 * W
+        amax = F0 + d * vmax
+        amin = Fmin - d * vmax
+        tUp = _first_pos_root(yk - b, vk, amax / 2)
+        tDn = _first_pos_root(yk + b, vk, amin / 2)
+        if tUp > W and tDn > W:
+            if capped:
+                sk = w_end
+                yk, vk = _fp(t0, sk, y0, v0, d, e)
+                continue
+            return _NONE, 0.0, 0, 0.0
+        if amin > 0:
+            # Convex leg (eq. 37 with damping bounded).
+            side = 0
+            hi_cap = _INF
+            cont = False
+            if vk >= 0:
+                side = 1
+            else:
+                ymin_lo = yk - vk * vk / (2 * amin)
+                ymin_hi = yk - vk * vk / (2 * amax)
+                if ymin_lo > -b:
+                    side = 1
+                elif ymin_hi < -b:
+                    side = -1
+                else:
+                    # Ambiguous: locate the turning point y' = 0 (y' is monotone).
+                    lo = sk + (-vk) / amax
+                    hi = sk + (-vk) / amin
+                    if hi > w_end and _fp(t0, w_end, y0, v0, d, e)[1] < 0:
+                        sm = _INF
+                    else:
+                        if hi > w_end:
+                            hi = w_end
+                        ok, sm, _vm = _root(0, 1, t0, y0, v0, P, lo, hi, (lo + hi) / 2, 1.0, -1)
+                        if not ok:
+                            return _STALL, 0.0, _ST_TURN, 0.0
+                    if sm >= w_end:
+                        ye, ve = _fp(t0, w_end, y0, v0, d, e)
+                        if ye > -b:
+                            if capped:
+                                sk, yk, vk = w_end, ye, ve
+                                continue
+                            return _NONE, 0.0, 0, 0.0
+                        side = -1
+                    else:
+                        ym, vm = _fp(t0, sm, y0, v0, d, e)
+                        if ym <= -b:
+                            side = -1
+                            hi_cap = sm
+                        else:
+                            sk, yk, vk = sm, ym, vm
+                            cont = True
+            if cont:
+                continue
+            if side == 1:
+                lo = sk + tUp
+                hi = sk + _first_pos_root(yk - b, vk, amin / 2)
+                level = b
+                lo_sign = -1
+            else:
+                lo = sk + tDn
+                hi = sk + _first_pos_root(yk + b, vk, amax / 2)
+                if hi_cap < hi:
+                    hi = hi_cap
+                level = -b
+                lo_sign = 1
+            if lo > w_end:
+                if capped:
+                    sk = w_end
+                    yk, vk = _fp(t0, sk, y0, v0, d, e)
+                    continue
+                return _NONE, 0.0, 0, 0.0
+            if hi > w_end:
+                ye, ve = _fp(t0, w_end, y0, v0, d, e)
+                if (ye - level > 0) == (lo_sign > 0) and ye != level:
+                    if capped:
+                        sk, yk, vk = w_end, ye, ve
+                        continue
+                    return _NONE, 0.0, 0, 0.0
+                hi = w_end
+            guess = _freeplay_guess(t0, sk, yk, vk, level, lo, hi, P)
+            return _freeplay_root(t0, y0, v0, level, side, lo, hi, guess, lo_sign, P)
+        # General case: conservative advancement with a monotone-bracket test.
+        late_up = _first_pos_root(yk - b, vk, amin / 2)
+        if late_up <= W and vk > 0 and vk + amin * late_up > 0 and late_up < tDn:
+            lo, hi = sk + tUp, sk + late_up
+            guess = _freeplay_guess(t0, sk, yk, vk, b, lo, hi, P)
+            return _freeplay_root(t0, y0, v0, b, 1, lo, hi, guess, -1, P)
+        late_dn = _first_pos_root(yk + b, vk, amax / 2)
+        if late_dn <= W and vk < 0 and vk + amax * late_dn < 0 and late_dn < tUp:
+            lo, hi = sk + tDn, sk + late_dn
+            guess = _freeplay_guess(t0, sk, yk, vk, -b, lo, hi, P)
+            return _freeplay_root(t0, y0, v0, -b, -1, lo, hi, guess, 1, P)
+        safe = tUp if tUp < tDn else tDn
+        tiny = 64 * _ULP * (1 + abs(t0 + sk))
+        if safe < tiny:
+            safe = tiny  # a touch at rounding level: a graze, not a crossing
+        if safe > W:
+            if not capped:
+                return _NONE, 0.0, 0, 0.0
+            safe = W
+        sk = sk + safe
+        yk, vk = _fp(t0, sk, y0, v0, d, e)
+        if yk >= b or yk <= -b:
+            return _FOUND, sk, (1 if yk >= b else -1), vk
+
+
+# --------------------------------------------------------------------------- contact leg
+def _contact_bounds(g0, gp0, W, P):
+    """G₄, G₅ ≥ |g⁽⁴⁾|, |g⁽⁵⁾| on a window of length W of the contact g-equation."""
+    k2, d = P[P_K2], P[P_D]
+    sE = math.sqrt(gp0 * gp0 + k2 * g0 * g0) + P[P_F0] * W
+    G0 = sE / math.sqrt(k2)
+    G1 = sE
+    G2 = P[P_F0] + d * G1 + k2 * G0
+    G3 = P[P_F1] + d * G2 + k2 * G1
+    G4 = P[P_F2] + d * G3 + k2 * G2
+    G5 = P[P_F3] + d * G4 + k2 * G3
+    return G4, G5
+
+
+def _permanent(sgn, t0, g0, gp0, P):
+    """True when the energy of the homogeneous part proves g > 0 for all later s."""
+    pgmin = sgn * P[P_POFF] - P[P_PAMP]
+    if sgn < 0 or pgmin <= 0:
+        return False
+    d, e, b, k = P[P_D], P[P_E], P[P_B], P[P_K]
+    # Fixed point of the one-period flow: X(t0+1) − X₀ = (I − Φ(1))(X_p − X₀).
+    lvl = sgn * b
+    y1, v1 = _contact_state(sgn, t0, 1.0, lvl, 0.0, P)
+    z1, z2 = y1 - lvl, v1
+    j0, j1, j2, j3 = _cj(1.0, d, k)
+    a11, a12, a21, a22 = 1 - j0, -j1, -j2, 1 - j3
+    det = a11 * a22 - a12 * a21
+    if abs(det) < 1e-6:
+        return False
+    py = sgn * ((a22 * z1 - a12 * z2) / det)
+    pv = sgn * ((-a21 * z1 + a11 * z2) / det)
+    u0, u1 = g0 - py, gp0 - pv
+    c2 = (u1 + d * u0 / 2) / P[P_OMEGA]
+    R = math.sqrt(u0 * u0 + c2 * c2)  # |u(s)| ≤ R e^{−δs/2} exactly
+    return R * (1 + 1e-6) + 1e-6 * (P[P_POFF] + P[P_PAMP]) < pgmin
+
+
+def _contact_general(sgn, t0, y0, v0, s_end, entry, P):
+    h = P[P_HALF] / 3
+    g0 = sgn * (y0 - sgn * P[P_B])
+    gp0 = sgn * v0
+    if _permanent(sgn, t0, g0, gp0, P):
+        return _PERM, 0.0, 0, 0.0
+    a = 0.0
+    if entry:
+        ga, gpa = 0.0, gp0
+        gppa = _ev3(1, sgn, t0, a, y0, v0, P)[2]
+    else:
+        ga, gpa, gppa, _y, _v = _ev3(1, sgn, t0, a, y0, v0, P)
+    steps = 0
+    # Bisection depth is bounded by log2(h / 64 ulp) < 64 for any admissible κ.
+    stack = np.empty(128)
+    nst = 0
+    b_ = a + h
+    omega = P[P_OMEGA]
+    while True:
+        if a >= s_end:
+            return _NONE, 0.0, 0, 0.0
+        if b_ > s_end:
+            b_ = s_end
+        steps += 1
+        if steps > 2_000_000 or nst >= 128:
+            return _STALL, 0.0, _ST_CT_STICK, 0.0
+        gb, gpb, gppb, yb, vb = _ev3(1, sgn, t0, b_, y0, v0, P)
+        hh = b_ - a
+        G4, G5 = _contact_bounds(ga, gpa, hh, P)
+        err_g = G4 * hh**4.0 / 384
+        err_gp = G5 * hh**4.0 / 384
+        at_zero = ga == 0
+        resolved = False
+        if gb < 0:
+            # Sign change: accept if g' keeps its sign on [a, b] (then one zero).
+            lo_p, hi_p = _cubic_range(a, b_, gpa, gppa, gpb, gppb)
+            if hi_p + err_gp < 0 or lo_p - err_gp > 0:
+                ok, s, v = _root(1, sgn, t0, y0, v0, P, a, b_, (a + b_) / 2, 1 / omega, 1)
+                if not ok:
+                    return _STALL, 0.0, _ST_CT_ROOT, 0.0
+                return _FOUND, s, sgn, v
+        else:
+            if at_zero:
+                lo_p, hi_p = _cubic_range(a, b_, gpa, gppa, gpb, gppb)
+                resolved = lo_p - err_gp > 0
+            else:
+                lo_g, _hi = _cubic_range(a, b_, ga, gpa, gb, gpb)
+                resolved = lo_g - err_g > 0
+        if resolved or hh <= 64 * _ULP * (1 + abs(t0 + b_)):
+            a, ga, gpa, gppa = b_, gb, gpb, gppb
+            if gb <= 0 and not resolved:
+                return _FOUND, b_, sgn, vb  # crossing at rounding level
+            if steps % 64 == 0 and _permanent(sgn, t0 + a, ga, gpa, P):
+                return _PERM, 0.0, 0, 0.0
+            if nst > 0:
+                nst -= 1
+                b_ = stack[nst]
+            else:
+                b_ = a + h
+        else:
+            stack[nst] = b_
+            nst += 1
+            b_ = (a + b_) / 2
+
+
+def _contact_leg(sgn, t0, y0, v0, s_end, entry, P):
+    """First exit y = ±β of the contact leg (eqs. 15/17) entered at t0, by s_end."""
+    half = P[P_HALF]
+    if entry:
+        gp0 = sgn * v0
+        ok, ss, vs = _taylor_root(1, sgn, 0.0, float(sgn), P[P_K2], t0, y0, v0, P,
+                                  0.0, _INF, half, 1)
+        if ok:
+            gpe = -sgn * vs
+            G4, _G5 = _contact_bounds(0.0, gp0, ss, P)
+            mn = gp0 if gp0 < gpe else gpe
+            # Two-zero Hermite certificate; 1e-9 margin covers rounding in g'.
+            if ss > 0 and mn > G4 * ss**3.0 / 96 * (1 + 1e-9):
+                if ss > s_end:
+                    return _NONE, 0.0, 0, 0.0
+                return _FOUND, ss, sgn, vs
+    return _contact_general(sgn, t0, y0, v0, s_end, entry, P)
+
+
+def _stuck_leg(regime, t, s_end, P):
+    """Sticking on the wall ±β (impacting model): held while ±F(t) > 0."""
+    side = 1 if regime == STUCK_PLUS else -1
+    e, fourpid, tp = P[P_E], P[P_FOURPID], P[P_TWOPI]
+    if abs(e) <= fourpid:
+        if side > 0:
+            return _PERM, 0.0, 0, 0.0
+        return _FOUND, 0.0, side, 0.0
+    c = -fourpid / e
+    th = math.acos(c)
+    best = _INF
+    for k in range(-1, 3):
+        for z in (th + 2 * P[P_PI] * k, -th + 2 * P[P_PI] * k):
+            tz = z / tp + math.floor(t)
+            s = tz - t
+            if s > 0 and s < best:
+                dF = -tp * e * math.sin(tp * tz)
+                if side * dF < 0:
+                    best = s
+    if best > s_end:
+        return _NONE, 0.0, 0, 0.0
+    return _FOUND, best, side, 0.0
+
+
+# --------------------------------------------------------------------------- one trajectory
+def _leg_jacobian(regime, s, P):
+    if regime == FREEPLAY:
+        return _fpj(s, P[P_D])
+    if regime == CONTACT_PLUS or regime == CONTACT_MINUS:
+        return _cj(s, P[P_D], P[P_K])
+    return 0.0, 0.0, 0.0, 0.0  # stuck: the wall forgets every perturbation
+
+
+def _strobe_leg(regime, base, t, s, y, v, P, i, k_lo, strobe):
+    """Samples at the integer times of the leg [base + t, base + t + s)."""
+    ns = strobe.shape[1]
+    if ns == 0:
+        return
+    k_first = k_lo[i] - base  # strobe index 0, relative to base
+    kk = math.ceil(t)
+    if kk < k_first:
+        kk = k_first
+    last = k_first + ns - 1
+    while kk <= last and kk < t + s:
+        yy, vv = _state(regime, t, kk - t, y, v, P)
+        j = kk - k_first
+        strobe[i, j, 0] = yy
+        strobe[i, j, 1] = vv
+        kk += 1
+
+
+def _record(i, code, time, vel, counts, ev_t, ev_code, ev_v, ev_n):
+    counts[i, code] += 1
+    n = ev_n[i]
+    if n < ev_t.shape[1]:
+        ev_t[i, n] = time
+        ev_code[i, n] = code
+        ev_v[i, n] = vel
+    ev_n[i] = n + 1
+
+
+def _run_one(i, P, t0, y0, v0, t_end, max_events, k_lo, strobe, final, counts, status,
+             perm, want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n):
+    """Trajectory i from (t0, y0, v0) to t_end: simulation._Engine.run, compiled."""
+    b = P[P_B]
+    impacting = P[P_IMPACT] != 0
+    r = P[P_R]
+    base = int(math.floor(t0))
+    t, y, v = t0 - base, y0, v0
+    if impacting:
+        regime = FREEPLAY
+    elif y > b or (y == b and (v > 0 or (v == 0 and _forcing(P, t) > 0))):
+        regime = CONTACT_PLUS
+    elif y < -b or (y == -b and (v < 0 or (v == 0 and _forcing(P, t) < 0))):
+        regime = CONTACT_MINUS
+    else:
+        regime = FREEPLAY
+    entry = regime != FREEPLAY and (y == b or y == -b)
+    n_ev = 0
+    stuck_events = 0
+    st = _ST_OK
+    is_perm = False
+    J0, J1, J2, J3 = 1.0, 0.0, 0.0, 1.0
+    lg = 0.0
+    while True:
+        s_end = (t_end - base) - t
+        if regime == FREEPLAY:
+            if impacting and ((y == b and v > 0) or (y == -b and v < 0)):
+                out, s, side, vs = _FOUND, 0.0, (1 if y == b else -1), v
+            else:
+                out, s, side, vs = _freeplay_leg(t, y, v, s_end, P)
+        elif regime == CONTACT_PLUS or regime == CONTACT_MINUS:
+            out, s, side, vs = _contact_leg(regime, t, y, v, s_end, entry, P)
+        else:
+            out, s, side, vs = _stuck_leg(regime, t, s_end, P)
+        if out == _STALL:
+            st = side
+            break
+        if out == _NONE or out == _PERM:
+            if out == _PERM:
+                is_perm = True
+            # Leg outlasts the run: the end state from the leg's entry.
+            _strobe_leg(regime, base, t, s_end, y, v, P, i, k_lo, strobe)
+            if want_jac:
+                a0, a1, a2, a3 = _leg_jacobian(regime, s_end, P)
+                J0, J1, J2, J3 = a0 * J0 + a1 * J2, a0 * J1 + a1 * J3, a2 * J0 + a3 * J2, a2 * J1 + a3 * J3
+            y, v = _state(regime, t, s_end, y, v, P)
+            t = t_end - base
+            break
+        _strobe_leg(regime, base, t, s, y, v, P, i, k_lo, strobe)
+        if want_jac:
+            a0, a1, a2, a3 = _leg_jacobian(regime, s, P)
+            J0, J1, J2, J3 = a0 * J0 + a1 * J2, a0 * J1 + a1 * J3, a2 * J0 + a3 * J2, a2 * J1 + a3 * J3
+        if s > 0:
+            stuck_events = 0
+        else:
+            stuck_events += 1
+            if stuck_events > 1000:
+                st = _ST_ZENO
+                t, y, v = t + s, side * b, vs
+                break
+        tn = t + s
+        if tn >= 1:
+            k = int(math.floor(tn))
+            base += k
+            tn = tn - k
+        n_ev += 1
+        if n_ev > max_events:
+            st = _ST_MAX
+            y, v = side * b, vs
+            t = tn
+            break
+        sidx = 0 if side > 0 else 1
+        if regime == FREEPLAY:
+            if impacting:
+                _record(i, sidx, base + tn, vs, counts, ev_t, ev_code, ev_v, ev_n)
+                vout = -r * vs
+                a_push = side * _forcing(P, tn)
+                if want_jac:
+                    if side > 0:
+                        a0, a1, a2, a3 = _salt_p(tn, vs, P[P_D], P[P_E], r)
+                    else:
+                        a0, a1, a2, a3 = _salt_m(tn, vs, P[P_D], P[P_E], r)
+                    J0, J1, J2, J3 = a0 * J0 + a1 * J2, a0 * J1 + a1 * J3, a2 * J0 + a3 * J2, a2 * J1 + a3 * J3
+                # Chattering below the resolution of y near β: sticking (Zeno limit of r < 1).
+                if a_push > 0 and vout * vout <= 2 * a_push * 64 * _ULP * b:
+                    _record(i, 6 + sidx, base + tn, 0.0, counts, ev_t, ev_code, ev_v, ev_n)
+                    regime = STUCK_PLUS if side > 0 else STUCK_MINUS
+                    t, y, v = tn, side * b, 0.0
+                else:
+                    t, y, v = tn, side * b, vout
+            else:
+                _record(i, 2 + sidx, base + tn, vs, counts, ev_t, ev_code, ev_v, ev_n)
+                regime = CONTACT_PLUS if side > 0 else CONTACT_MINUS
+                t, y, v = tn, side * b, vs
+                entry = True
+        elif regime == CONTACT_PLUS or regime == CONTACT_MINUS:
+            _record(i, 4 + sidx, base + tn, vs, counts, ev_t, ev_code, ev_v, ev_n)
+            regime = FREEPLAY
+            t, y, v = tn, side * b, vs
+        else:
+            _record(i, 8 + sidx, base + tn, 0.0, counts, ev_t, ev_code, ev_v, ev_n)
+            regime = FREEPLAY
+            t, y, v = tn, side * b, 0.0
+        if want_jac:
+            # Keep the product normalised; its scale goes to the log (no overflow in 10⁶ periods).
+            mx = max(abs(J0), abs(J1), abs(J2), abs(J3))
+            if mx > 1e100 or (0 < mx < 1e-100):
+                J0, J1, J2, J3 = J0 / mx, J1 / mx, J2 / mx, J3 / mx
+                lg += math.log(mx)
+    tf = base + t
+    final[i, 0] = tf
+    final[i, 1] = y
+    final[i, 2] = v
+    # The last sample of a run ending on an integer time is its final state.
+    if strobe.shape[1] > 0 and tf == math.floor(tf):
+        j = int(tf) - k_lo[i]
+        if 0 <= j < strobe.shape[1]:
+            strobe[i, j, 0] = y
+            strobe[i, j, 1] = v
+    status[i] = st
+    perm[i] = is_perm
+    if want_jac:
+        jac[i, 0], jac[i, 1], jac[i, 2], jac[i, 3] = J0, J1, J2, J3
+        jlog[i] = lg
+
+
+def _loop_parallel(P, t0, y0, v0, t_end, max_events, k_lo, strobe, final, counts, status, perm,
+                   want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n):
+    for i in _prange(t0.shape[0]):
+        _run_one(i, P, t0[i], y0[i], v0[i], t_end[i], max_events, k_lo, strobe, final, counts,
+                 status, perm, want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n)
+
+
+def _loop_serial(P, t0, y0, v0, t_end, max_events, k_lo, strobe, final, counts, status, perm,
+                 want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n):
+    # Why a serial twin: a parallel region costs ~10 µs to start, a single short run less.
+    for i in range(t0.shape[0]):
+        _run_one(i, P, t0[i], y0[i], v0[i], t_end[i], max_events, k_lo, strobe, final, counts,
+                 status, perm, want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n)
+
+
+_prange = range  # numba.prange once compiled
+
+# --------------------------------------------------------------------------- compilation
+_COMPILED: dict = {}
+_LOCK = threading.Lock()
+#: Compiled in this order: each function's callees are bound to their compiled versions
+#: before numba types the caller.
+_CHAIN = ("_first_pos_root", "_cubic_range", "_forcing", "_contact_state", "_state", "_ev3",
+          "_ev2", "_dv", "_root", "_taylor_root", "_freeplay_guess", "_freeplay_root",
+          "_freeplay_leg", "_contact_bounds", "_permanent", "_contact_general", "_contact_leg",
+          "_stuck_leg", "_leg_jacobian", "_strobe_leg", "_record", "_run_one")
+
+
+def _cache_dir() -> str:
+    """Where numba's cache goes: $GEARRATTLE_NUMBA_CACHE, else $NUMBA_CACHE_DIR, else
+    ~/.cache/gearrattle/numba (the temp folder when that cannot be written).
+
+    A sub-folder per hash of the sources compiled in (this module, the generated flows, φ₃):
+    numba checks only the caller's file when it reuses a cached kernel, so a regenerated
+    model_math.py must land in a fresh folder (why: otherwise stale flows would run).
+    """
+    from .generated import model_math
+    from . import special
+
+    root = (os.environ.get("GEARRATTLE_NUMBA_CACHE") or os.environ.get("NUMBA_CACHE_DIR")
+            or os.path.join(os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"),
+                            "gearrattle", "numba"))
+    try:
+        os.makedirs(root, exist_ok=True)
+        writable = os.access(root, os.W_OK)
+    except OSError:
+        writable = False
+    if not writable:  # read-only home (some CI runners): the temp folder is always writable
+        import tempfile
+
+        root = os.path.join(tempfile.gettempdir(), "gearrattle-numba")
+    h = hashlib.sha256()
+    for mod in (model_math, special):
+        h.update(Path(mod.__file__).read_bytes())
+    h.update(Path(__file__).read_bytes())
+    return os.path.join(root, h.hexdigest()[:16])
+
+
+def _float_constants(code):
+    """``code`` with its integer constants as floats (nested code objects too).
+
+    Why: for float operands Python evaluates ``n * x`` as ``float(n) * x`` and ``x ** n``
+    as ``pow(x, float(n))``, so on the generated flows this changes nothing in Python; but
+    numba lowers ``x ** <int literal>`` to repeated multiplication, which rounds
+    differently from ``pow`` (about 4 in 10 freeplay evaluations then differ by an ulp
+    from model_math). With float exponents numba calls ``pow`` like Python does, and the
+    compiled flows agree with model_math bit for bit in all but ~1 in 2000 evaluations.
+    """
+    consts = tuple(
+        float(c) if type(c) is int else (_float_constants(c) if isinstance(c, types.CodeType) else c)
+        for c in code.co_consts)
+    return code.replace(co_consts=consts)
+
+
+def compile_kernel():
+    """Import numba, bind the generated flows and compile the kernel (cached on disk)."""
+    with _LOCK:
+        if _COMPILED:
+            return _COMPILED
+        import numba
+        from numba.core import config
+
+        from . import special
+        from .generated import model_math as gm
+
+        g = globals()
+        old = config.CACHE_DIR
+        config.CACHE_DIR = _cache_dir()
+        try:
+            jit = lambda f: numba.njit(cache=True, error_model="numpy")(f)  # noqa: E731
+            # φ₃ from its own code, with the coefficient list frozen as a tuple (numba
+            # cannot type a global list); the generated flows then call it as _special.phi3_float.
+            sg = dict(special.phi3_float.__globals__)
+            sg["_TAYLOR_F"] = tuple(special._TAYLOR_F)
+            nb_special = types.ModuleType("gearrattle_special_numba")
+            nb_special.phi3_float = jit(types.FunctionType(
+                _float_constants(special.phi3_float.__code__), sg, "phi3_float"))
+            mg = dict(gm.__dict__)
+            mg["_special"] = nb_special
+
+            def gen(name):
+                f = getattr(gm, name)
+                return jit(types.FunctionType(_float_constants(f.__code__), mg, f.__name__,
+                                              f.__defaults__))
+
+            g["_fp"] = gen("freeplay_state")
+            g["_cp"] = gen("contact_plus_state")
+            g["_cm"] = gen("contact_minus_state")
+            g["_fpj"] = gen("freeplay_jacobian")
+            g["_cj"] = gen("contact_plus_jacobian")
+            g["_salt_p"] = gen("impact_saltation_plus_r")
+            g["_salt_m"] = gen("impact_saltation_minus_r")
+            for name in _CHAIN:
+                g[name] = jit(g[name])
+            g["_prange"] = numba.prange
+            _COMPILED["serial"] = jit(_loop_serial)
+            _COMPILED["parallel"] = numba.njit(cache=True, parallel=True, error_model="numpy")(
+                _loop_parallel)
+            _COMPILED["numba"] = numba
+        finally:
+            config.CACHE_DIR = old
+        return _COMPILED
+
+
+# --------------------------------------------------------------------------- driver
+@dataclass
+class KernelResult:
+    """What :func:`run_kernel` returns; arrays indexed by trajectory first.
+
+    ``final`` (n, 3): t, y, y' at the end; ``status`` (n,): index into :data:`STATUS`;
+    ``permanent`` (n,): permanent contact proven (PWL) or stuck on +β for ever
+    (impacting); ``counts`` (n, 10): events per kind and wall, :data:`COUNT_COLUMNS`;
+    ``strobe`` (n, m, 2): (y, y') at t = k_lo + j (NaN where the run does not reach);
+    ``k_lo`` (n,); ``jacobian`` (n, 2, 2) normalised product of flow Jacobians and
+    saltations, the true product being exp(``jacobian_log``)·``jacobian``; ``events``:
+    the first events per trajectory as (time, code, velocity) arrays, code = 2·kind +
+    (0 at +β, 1 at −β), and ``n_recorded`` (n,) events in all.
+    """
+
+    final: np.ndarray
+    status: np.ndarray
+    permanent: np.ndarray
+    counts: np.ndarray
+    strobe: np.ndarray
+    k_lo: np.ndarray
+    jacobian: np.ndarray | None
+    jacobian_log: np.ndarray | None
+    event_time: np.ndarray
+    event_code: np.ndarray
+    event_velocity: np.ndarray
+    n_events_total: np.ndarray
+
+    @property
+    def n_boundary_events(self) -> np.ndarray:
+        """Impacts, contact entries and exits per trajectory (stick/release excluded)."""
+        return self.counts[:, :6].sum(axis=1)
+
+    def status_text(self, i: int) -> str:
+        return STATUS[int(self.status[i])]
+
+    def events(self, i: int) -> list:
+        """Recorded events of trajectory i as (time, kind, side, velocity), as simulate() lists them."""
+        n = min(int(self.n_events_total[i]), self.event_time.shape[1])
+        return [(float(self.event_time[i, j]), KINDS[int(self.event_code[i, j]) // 2],
+                 1 if int(self.event_code[i, j]) % 2 == 0 else -1, float(self.event_velocity[i, j]))
+                for j in range(n)]
+
+    def lyapunov(self, periods) -> np.ndarray:
+        """Largest Lyapunov exponent per period: log ‖Π J‖ / T (2-norm); −∞ after sticking."""
+        if self.jacobian is None:
+            raise ValueError("run_kernel(..., jacobian=True) records the Jacobian product")
+        with np.errstate(divide="ignore"):
+            nrm = np.linalg.norm(self.jacobian, ord=2, axis=(1, 2))
+            return (self.jacobian_log + np.log(nrm)) / np.asarray(periods, dtype=float)
+
+
+def _params_vector(delta, eps, beta, kappa, r):
+    """P for the compiled functions: the constants _Engine.__init__ derives, in float64."""
+    from .generated import model_math as gm
+
+    pi = math.pi
+    d, e, b = float(delta), float(eps), float(beta)
+    P = np.zeros(_NP)
+    P[P_D], P[P_E], P[P_B], P[P_R] = d, e, b, float(r)
+    P[P_F0] = 4 * pi * d + abs(e)
+    P[P_FMIN] = 4 * pi * d - abs(e)
+    P[P_F1] = 2 * pi * abs(e)
+    P[P_F2] = 4 * pi * pi * abs(e)
+    P[P_F3] = 8 * pi**3 * abs(e)
+    P[P_FOURPID] = 4 * pi * d
+    P[P_TWOPI] = 2 * pi
+    P[P_PI] = pi
+    if kappa is None:
+        P[P_IMPACT] = 1.0
+    else:
+        k = float(kappa)
+        P[P_K] = k
+        P[P_K2] = 2 * k
+        P[P_OMEGA] = math.sqrt(2 * k - d * d / 4)  # eq. (29)
+        P[P_HALF] = pi / P[P_OMEGA]
+        P[P_POFF] = gm.silent_offset(d, k)  # eqs. (19)-(21)
+        P[P_PAMP] = gm.silent_amplitude(d, e, k)
+    return P
+
+
+def run_kernel(delta: float = FIG17["delta"], eps: float = FIG17["eps"], beta: float = FIG17["beta"],
+               kappa: float | None = FIG17["kappa"], y0=(0.0,), v0=None, t0=0.0,
+               periods: float = 200, r: float = 1.0, *, strobe: int = 0, strobe_from=None,
+               jacobian: bool = False, events: int = 0, max_events: int = 10_000_000,
+               parallel: bool | None = None, threads: int | None = None) -> KernelResult:
+    """Advance every start (t0, y0, v0) for ``periods`` periods with the compiled kernel.
+
+    ``y0``, ``v0``, ``t0`` broadcast to one shape (v0 defaults to 2πδ, the Fig. 17
+    start). ``strobe``: the number of stroboscopic samples kept per trajectory, at the
+    integers k = ``strobe_from``, … (default: the last ``strobe`` integers up to the end).
+    ``jacobian``: record the Jacobian product (for :meth:`KernelResult.lyapunov`).
+    ``events``: how many events to record per trajectory (their counts are kept anyway).
+    ``parallel`` (default: more than one start) spreads the starts over ``threads``
+    threads (default: numba's, i.e. the cores).
+    """
+    # One validator for every entry point (the scalar engine's).
+    from .simulation import _validate
+    from .errors import GearRattleError
+
+    y0 = np.atleast_1d(np.asarray(y0, dtype=float))
+    if v0 is None:
+        v0 = 2 * math.pi * float(delta)
+    y0, v0, t0a = (np.array(a, dtype=float).ravel()
+                   for a in np.broadcast_arrays(y0, np.asarray(v0, dtype=float),
+                                                np.asarray(t0, dtype=float)))
+    n = y0.size
+    if n == 0:
+        raise GearRattleError("y0 must hold at least one start")
+    if not (np.all(np.isfinite(y0)) and np.all(np.isfinite(v0)) and np.all(np.isfinite(t0a))):
+        raise GearRattleError("y0, v0 and t0 must be finite numbers")
+    i_lo, i_hi = int(np.argmin(y0)), int(np.argmax(y0))
+    for j in {0, i_lo, i_hi, int(np.argmax(np.abs(t0a)))}:
+        _validate(delta, eps, beta, kappa, y0[j], v0[j], t0a[j], periods, r)
+    strobe = int(strobe)
+    events = int(events)
+    if strobe < 0 or events < 0:
+        raise GearRattleError(f"strobe and events must be counts >= 0, got {strobe}, {events}")
+    P = _params_vector(delta, eps, beta, kappa, r)
+    t_end = t0a + float(periods)
+    if strobe_from is None:
+        k_lo = np.floor(t_end).astype(np.int64) - (strobe - 1)
+    else:
+        k_lo = np.broadcast_to(np.asarray(strobe_from, dtype=np.int64), (n,)).copy()
+    ks = compile_kernel()
+    st = np.full((n, strobe, 2), np.nan)
+    final = np.empty((n, 3))
+    counts = np.zeros((n, len(COUNT_COLUMNS)), dtype=np.int64)
+    status = np.zeros(n, dtype=np.int64)
+    perm = np.zeros(n, dtype=np.bool_)
+    jac = np.zeros((n, 4) if jacobian else (1, 4))
+    jlog = np.zeros(n if jacobian else 1)
+    ev_t = np.zeros((n, events))
+    ev_code = np.zeros((n, events), dtype=np.int8)
+    ev_v = np.zeros((n, events))
+    ev_n = np.zeros(n, dtype=np.int64)
+    if parallel is None:
+        parallel = n > 1
+    args = (P, t0a, y0, v0, t_end, int(max_events), k_lo, st, final, counts, status, perm,
+            bool(jacobian), jac, jlog, ev_t, ev_code, ev_v, ev_n)
+    if parallel:
+        nb = ks["numba"]
+        old = nb.get_num_threads()
+        if threads is not None:
+            nb.set_num_threads(max(1, min(int(threads), nb.config.NUMBA_NUM_THREADS)))
+        try:
+            ks["parallel"](*args)
+        finally:
+            nb.set_num_threads(old)
+    else:
+        ks["serial"](*args)
+    return KernelResult(final=final, status=status, permanent=perm, counts=counts, strobe=st,
+                        k_lo=k_lo, jacobian=jac.reshape(-1, 2, 2) if jacobian else None,
+                        jacobian_log=jlog if jacobian else None, event_time=ev_t,
+                        event_code=ev_code, event_velocity=ev_v, n_events_total=ev_n)

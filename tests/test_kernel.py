@@ -1,0 +1,165 @@
+"""The compiled event kernel (gearrattle.kernel) against the scalar engine and a 30-digit run.
+
+Key verified results:
+- kernel and simulate() (float64, model_math) give the same itinerary, event times and
+  final states to 1e-12 — in practice bit for bit — on both models, over convex and
+  non-convex freeplay (ε ≷ 4πδ), restitution r < 1, soft and stiff contact, starts inside
+  contact, and the stroboscopic samples the classifier reads;
+- on the Fig. 17 run of 200 periods the kernel's final state is within 1e-12 of the
+  30-digit reference (simulate(..., precision=30)), both models;
+- the Jacobian product (flow Jacobians × saltations, eqs. 45, 47, 49-52) is the derivative
+  of the final state in the start, checked by central differences with error scaling;
+- the parallel and serial loops agree exactly; permanent contact and sticking are flagged
+  as the scalar engine flags them; numba is not imported by the CLI.
+Compilation is cached on disk (numba cache=True), so only the first run pays it.
+"""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from gearrattle.errors import GearRattleError
+from gearrattle.simulation import simulate
+
+pytest.importorskip("numba")
+
+from gearrattle.kernel import COUNT_COLUMNS, run_kernel  # noqa: E402
+
+D, E, B, K = 0.5e-4, 1e-4, 6e-4, 1e8  # Fig. 17
+V0 = 2 * math.pi * D
+
+CASES = {
+    "pwl_fig17": dict(delta=D, eps=E, beta=B, kappa=K),
+    "impact_fig17": dict(delta=D, eps=E, beta=B, kappa=None),
+    "pwl_nonconvex": dict(delta=D, eps=2e-3, beta=B, kappa=K),  # ε > 4πδ: safe steps
+    "impact_r09": dict(delta=D, eps=E, beta=B, kappa=None, r=0.9),
+    "pwl_soft": dict(delta=1e-2, eps=0.2, beta=0.05, kappa=50.0),
+}
+
+
+def _starts(p, n, seed):
+    rng = np.random.default_rng(seed)
+    b = p["beta"]
+    y0 = rng.uniform(-b, b, n) * (1.0 if p["kappa"] is None else 1.5)  # PWL: some in contact
+    v0 = rng.uniform(-1e-3, 1e-3, n) * (100 if p["delta"] > 1e-3 else 1)
+    return y0, v0, rng.uniform(0, 1, n)
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_kernel_agrees_with_scalar_engine(case):
+    """Same events (kind, wall, time to 1e-12) and final state (to 1e-12 of β and |y'|)."""
+    p = CASES[case]
+    n, per = 12, 40
+    y0, v0, t0 = _starts(p, n, seed=sorted(CASES).index(case))
+    res = run_kernel(**p, y0=y0, v0=v0, t0=t0, periods=per, events=400_000, strobe=per)
+    b = p["beta"]
+    for i in range(n):
+        tr = simulate(**p, y0=y0[i], v0=v0[i], t0=t0[i], periods=per)
+        assert res.status_text(i) == tr.status
+        assert bool(res.permanent[i]) == tr.permanent_contact
+        ek = res.events(i)
+        assert res.n_events_total[i] == len(ek) == len(tr.events)
+        assert [(k, s) for _, k, s, _ in ek] == [(k, s) for _, k, s, _ in tr.events]
+        # Velocities against the run's velocity scale (a grazing event's own is ~0).
+        vscale = max([abs(tr.final[2])] + [abs(float(e[3])) for e in tr.events])
+        # Chattering into sticking (r < 1) is ill-conditioned at rounding level: the impact
+        # velocities shrink geometrically (an ulp in a flow grows to 1e-4 relative at
+        # |y'| ~ 1e-9) and float simulate() and a 30-digit run differ even in their event
+        # count there. Its impacts, once below 1e-3 of the run's |y'|, are compared by kind
+        # and wall only; the stick itself lands both on (±β, 0) exactly.
+        sticks = any(e[1] == "stick" for e in tr.events)
+        for (ta, _, _, va), (tb, _, _, vb) in zip(ek, tr.events):
+            if sticks and abs(vb) < 1e-3 * vscale:
+                continue
+            assert abs(ta - tb) <= 1e-12 * (1 + abs(tb))
+            assert abs(va - vb) <= 1e-12 * vscale
+        assert res.final[i, 0] == pytest.approx(tr.final[0], abs=1e-12)
+        assert abs(res.final[i, 1] - tr.final[1]) <= 1e-12 * b
+        assert abs(res.final[i, 2] - tr.final[2]) <= 1e-12 * vscale
+        kk = list(range(int(res.k_lo[i]), int(res.k_lo[i]) + per))
+        st = tr.strobe_at(kk)
+        assert np.nanmax(np.abs(res.strobe[i, :, 0] - st[:, 1])) <= 1e-12 * b
+        assert np.nanmax(np.abs(res.strobe[i, :, 1] - st[:, 2])) <= 1e-12 * vscale
+        # Counts per kind and wall are the events recorded.
+        for j, col in enumerate(COUNT_COLUMNS):
+            kind, side = col[:-1], 1 if col[-1] == "+" else -1
+            assert res.counts[i, j] == sum(1 for e in tr.events if e[1] == kind and e[2] == side)
+
+
+@pytest.mark.parametrize("kappa", [K, None], ids=["pwl", "impact"])
+def test_fig17_single_trajectory_within_1e12_of_30_digits(kappa):
+    """Fig. 17, 200 periods from (0, 2πδ): |Δy|/β and |Δy'|/|y'| ≤ 1e-12 against 30 digits,
+    event times too (absolute, t ≤ 200)."""
+    ref = simulate(D, E, B, kappa, y0=0.0, v0=V0, periods=200, precision=30)
+    res = run_kernel(D, E, B, kappa, y0=[0.0], v0=[V0], periods=200, events=1000, parallel=False)
+    assert res.status_text(0) == ref.status == "ok"
+    assert res.final[0, 0] == 200.0
+    dy = abs(res.final[0, 1] - float(ref.final[1])) / B
+    dv = abs(res.final[0, 2] - float(ref.final[2])) / abs(float(ref.final[2]))
+    assert dy <= 1e-12 and dv <= 1e-12, (dy, dv)
+    ek = res.events(0)
+    assert len(ek) == len(ref.events)
+    assert max(abs(a[0] - float(b[0])) for a, b in zip(ek, ref.events)) < 1e-10
+
+
+@pytest.mark.parametrize("kappa,r", [(K, 1.0), (None, 1.0), (None, 0.9)],
+                         ids=["pwl", "impact", "impact_r09"])
+def test_jacobian_product_is_the_derivative_of_the_flow(kappa, r):
+    """Π (Φ_leg, S_impact) = ∂X(T)/∂X(0): the central-difference error falls like h²
+    (checked at two step sizes), down to a relative 1e-6."""
+    y0, v0, per = 1e-4, 3e-4, 20
+    res = run_kernel(D, E, B, kappa, y0=[y0], v0=[v0], periods=per, r=r, jacobian=True,
+                     parallel=False)
+    J = res.jacobian[0] * math.exp(res.jacobian_log[0])
+
+    def fd(h):
+        f = lambda y, v: run_kernel(D, E, B, kappa, y0=[y], v0=[v], periods=per, r=r,  # noqa: E731
+                                    parallel=False).final[0, 1:]
+        return np.stack([(f(y0 + h, v0) - f(y0 - h, v0)) / (2 * h),
+                         (f(y0, v0 + h) - f(y0, v0 - h)) / (2 * h)], axis=1)
+
+    errs = [np.max(np.abs(fd(h) - J)) / np.max(np.abs(J)) for h in (4e-9, 1e-9)]
+    assert errs[1] < 1e-6, errs
+    assert errs[1] < errs[0] or errs[1] < 1e-8, errs  # converges as h shrinks
+    assert np.isfinite(res.lyapunov(per)).all()
+
+
+def test_parallel_and_serial_loops_agree_exactly():
+    """prange over trajectories changes nothing: same arrays bit for bit."""
+    y0, v0, t0 = _starts(CASES["pwl_fig17"], 64, seed=7)
+    a = run_kernel(D, E, B, K, y0=y0, v0=v0, t0=t0, periods=30, strobe=10, jacobian=True)
+    b = run_kernel(D, E, B, K, y0=y0, v0=v0, t0=t0, periods=30, strobe=10, jacobian=True,
+                   parallel=False)
+    for name in ("final", "counts", "status", "strobe", "jacobian", "jacobian_log"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+
+
+def test_silent_start_is_proven_permanent_contact():
+    """A start on the silent solution (Sec. 3) is proven to stay in contact (energy bound)."""
+    tr = simulate(D, E, B, K, y0=B + 2 * math.pi * D / K, v0=0.0, periods=50)
+    res = run_kernel(D, E, B, K, y0=[B + 2 * math.pi * D / K], v0=[0.0], periods=50)
+    assert tr.permanent_contact and bool(res.permanent[0])
+    assert res.final[0, 1] == tr.final[1] and res.final[0, 2] == tr.final[2]
+
+
+def test_max_events_and_validation():
+    res = run_kernel(D, E, B, K, y0=[0.0], periods=200, max_events=5, parallel=False)
+    assert res.status_text(0) == "max_events"
+    assert res.counts[0].sum() == 5
+    with pytest.raises(GearRattleError):
+        run_kernel(D, E, B, None, y0=[2 * B])  # outside the walls of the impacting model
+    with pytest.raises(GearRattleError):
+        run_kernel(D, E, B, K, y0=[0.0, np.nan])
+    with pytest.raises(GearRattleError):
+        run_kernel(-D, E, B, K, y0=[0.0])
+
+
+def test_cli_does_not_import_numba():
+    """The runtime's import time stays small: numba only on the kernel's first call."""
+    out = subprocess.run([sys.executable, "-c", "import sys, gearrattle.cli, gearrattle.kernel; "
+                          "print('numba' in sys.modules)"], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "False"
