@@ -139,3 +139,117 @@ def test_arb_flavour_encloses_mpmath():
 def test_cli_does_not_import_flint():
     code = "import sys, gearrattle.cli; sys.exit(any(m.split('.')[0] == 'flint' for m in sys.modules))"
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
+
+
+# -- bifurcation points (issue 12, item 1, last part) ----------------------------------------
+
+def _locate_cert(argv):
+    import io
+    from contextlib import redirect_stdout
+    buf = io.StringIO()
+    with redirect_stdout(buf):
+        assert cli.main(["locate", *argv, "--certify", "--json"]) == 0
+    d = json.loads(buf.getvalue())
+    assert validate(d) == []  # multipliers are null at a zero-speed impact, and the schema says so
+    return d
+
+
+def _rel_close(text, value, tol):
+    with mpmath.workdps(50):
+        return abs(mpmath.mpf(text.split(" ± ")[0]) / mpmath.mpf(value) - 1) < tol
+
+
+@pytest.mark.parametrize("argv,free,kind", [
+    (["--family", "P11", "--m", "1", "--phase", "in", "--event", "fold", "--delta", "1e-3", "--beta", "6e-3"],
+     "eps", "fold"),
+    (["--family", "P10", "--m", "1", "--phase", "out", "--event", "graze", "--delta", "2e-3", "--eps", "5e-3"],
+     "beta", "grazing"),
+    (["--family", "P11", "--m", "1", "--phase", "in", "--event", "graze", "--delta", "1e-3", "--eps", "1e-2"],
+     "beta", "grazing"),  # an impact speed → 0: the stability part does not apply
+])
+def test_locate_certify(argv, free, kind):
+    d = _locate_cert(argv)
+    c = d["certificate"]
+    assert c["certified"] and c["event"] == kind, c["message"]
+    par = c["parameter"]
+    assert par["name"] == free and float(par["relative_radius"]) < 1e-30
+    # locate solves at the binary64 parameters, the certificate at the decimals as typed: 1e-16 apart.
+    assert _rel_close(par["value"], d["exact"], 1e-14)
+    if kind == "fold":
+        assert c["stability"]["verdict"] == "fold" and c["stability"]["inside"] == [False, True]
+    if free == "beta" and "P10" in argv:
+        (leg,) = c["admissibility"]["legs"]
+        assert leg["touch"]["wall"] == "-"  # the freeplay minimum on −β, allowed exactly there
+
+
+def _continue_cert(argv):
+    import io
+    from contextlib import redirect_stdout
+    buf = io.StringIO()
+    with redirect_stdout(buf):
+        assert cli.main(["continue", *argv, "--certify", "--json"]) == 0
+    d = json.loads(buf.getvalue())
+    assert validate(d) == []
+    return d
+
+
+@pytest.mark.parametrize("argv", [
+    # P(1,1,0) out-of-phase, beyond 4πδ (eq. 77)
+    ["--delta", "1e-3", "--eps", "1e-2", "--beta", "1e-2", "--seed-orbit", "P(1,1,0) out", "--param", "eps",
+     "--to", "0.0135"],
+    # P(1,1,1) in-phase: locate finds no pd inside 0 < ε < 4πδ; the branch does, at ε ≈ 0.0523
+    ["--delta", "1e-3", "--eps", "0.045", "--beta", "6e-3", "--seed-orbit", "P(1,1,1) in", "--param", "eps",
+     "--to", "0.06"],
+])
+def test_continue_certify_period_doubling(argv):
+    d = _continue_cert(argv)
+    (ev,) = [e for e in d["events"] if e["kind"] == "period-doubling"]
+    c = ev["certificate"]
+    assert c["certified"] and c["stability"]["verdict"] == "period-doubling", c["message"]
+    assert float(c["parameter"]["relative_radius"]) < 1e-30
+    # continuation solves at the binary64 parameters, the certificate at the decimals as typed.
+    assert _rel_close(c["parameter"]["value"], ev["exact"], 1e-14)
+    assert d["certify"]["proven"] == d["certify"]["points"] == len(d["branch"])
+    assert all(p["orbit"]["certificate"]["certified"] for p in d["branch"])
+
+
+def test_bifurcation_proof_fails_for_a_stated_reason():
+    """The PWL P(2,1,1) fold (κ = 1e12): its augmented system is nearly singular along the
+    branch (locate.py, _pwl_fold) and its residuals carry terms ~κ: at 128 bits Krawczyk
+    does not contract; at 256 bits it does."""
+    argv = ["--family", "P11", "--m", "2", "--phase", "in", "--event", "fold", "--delta", "1e-3", "--beta", "6e-3",
+            "--kappa", "1e12"]
+    c = _locate_cert(argv + ["--certify-prec", "128"])["certificate"]
+    assert not c["certified"] and c["failed"] == "root"
+    assert "ill-conditioned" in c["message"] and "augmented" in c["message"]
+    assert not c["parameter"]["certified"]
+    good = _locate_cert(argv + ["--certify-prec", "256"])["certificate"]
+    assert good["certified"], good["message"]
+
+
+def test_dual_jacobian_encloses_the_analytic_one():
+    """Ball automatic differentiation (certify._Dual) against the engine's analytic ∂f/∂x,
+    and φ₃' against a difference quotient."""
+    from flint import arb, ctx
+
+    from gearrattle.certify import _ArbCtx, _dphi3, _DualCtx, _Dual, _ParamShooting
+    from gearrattle.special import arb_phi3
+    o = [o for o in orbits(FIG["pwl"], 1, exact=True, family="P11") if o.phase == "in"][0]
+    old = ctx.prec
+    ctx.prec = 128
+    try:
+        sh = _ParamShooting(o.orbit.shooting, "eps")
+        x = [arb(mpmath.nstr(v, 40)) for v in o.orbit.x]
+        n = len(x)
+        du = [_Dual(v, [arb(int(i == j)) for j in range(n)]) for i, v in enumerate(x)]
+        F = sh.residuals(_DualCtx(), du)
+        J = sh.jacobian(_ArbCtx(), x)
+        for i in range(n):
+            for j in range(n):
+                assert F[i].g[j].overlaps(J[i, j]), (i, j)
+        for a in ("1e-7", "-0.4", "1.9", "-5"):
+            h = arb("1e-20")
+            dq = (arb_phi3(arb(a) + h) - arb_phi3(arb(a) - h)) / (2 * h)
+            assert abs(float((_dphi3(arb(a)) - dq).mid())) < 1e-15
+    finally:
+        ctx.prec = old

@@ -17,7 +17,8 @@ CASES = {
                ["orbits", "--m-max", "1", "--family", "P11", "--digits", "25"],
                ["orbits", "--delta", "2e-3", "--eps", "1e-5", "--beta", "0.5", "--m-max", "1"],  # none
                ["orbits", "--m-max", "1", "--kappa", "1e8", "--certify"]],  # certificates (certify.py)
-    "locate": [["locate", "--m", "1", "--event", "fold", "--delta", "5e-5", "--beta", "6e-4"]],
+    "locate": [["locate", "--m", "1", "--event", "fold", "--delta", "5e-5", "--beta", "6e-4"],
+               ["locate", "--m", "1", "--event", "graze", "--delta", "2e-3", "--eps", "5e-3", "--certify"]],
     "loci": [["loci", "--m", "1"]],
     "check": [["check", "--m", "1", "--deltas", "4e-3", "2e-3", "1e-3", "--digits", "20"]],
     "design": [DESIGN + ["--m-max", "1"]],
@@ -28,7 +29,9 @@ CASES = {
               ["orbit", "--period", "1", "--state", "5.164e-4", "1.9e-8", "--certify"]],
     # Through the period doubling of P(1,1,0) out (eq. 77, ε > 4πδ) onto P(2,2,0).
     "continue": [["continue", "--delta", "1e-3", "--eps", "1e-2", "--beta", "1e-2", "--seed-orbit", "P(1,1,0) out",
-                  "--param", "eps", "--to", "0.0135", "--switch"]],
+                  "--param", "eps", "--to", "0.0135", "--switch"],
+                 ["continue", "--delta", "1e-3", "--eps", "1e-2", "--beta", "1e-2", "--seed-orbit", "P(1,1,0) out",
+                  "--param", "eps", "--to", "0.0135", "--switch", "--certify", "--certify-every", "3"]],
 }
 
 

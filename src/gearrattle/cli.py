@@ -121,6 +121,11 @@ def cmd_orbits(a):
     from .orbits import orbits, silent
     from .params import Params
     p = Params(a.delta, a.eps, a.beta, a.kappa)
+    if a.r is not None and p.kappa is not None:
+        from .errors import GearRattleError
+        raise GearRattleError(f"--r (restitution) applies to the impacting model only (omit --kappa); the PWL "
+                              f"contact model (κ = {p.kappa:g}) has none")
+    r = 1.0 if a.r is None else a.r
     if not a.json:
         _warn(p)  # with --json they are the envelope's "warnings"
     # Exact by default: every listed orbit is an exact root (it is solved for the check
@@ -129,7 +134,7 @@ def cmd_orbits(a):
     solve = a.digits if a.digits is not None else 30
     refused = []
     with _progress(a, desc="orbits") as bar:
-        found = orbits(p, a.m_max, exact=True, digits=solve, family=a.family, refused=refused,
+        found = orbits(p, a.m_max, exact=True, digits=solve, family=a.family, refused=refused, r=r,
                        progress=lambda done, total: (setattr(bar, "total", total), bar.update(done - bar.n)))
     s = silent(p)
     certs = {}
@@ -141,10 +146,13 @@ def cmd_orbits(a):
         for o, js in zip(found, objs):
             if id(o) in certs:
                 js["certificate"] = certs[id(o)].as_json()
-        _json_out(_envelope("orbits", p, silent=s, digits=solve, orbits=objs, refused=refused))
+        head = p if r == 1 else {**p.as_dict(), "r": r}
+        _json_out(_envelope("orbits", head, warnings=p.regime_warnings(), silent=s, digits=solve, orbits=objs, refused=refused))
         return 0
     from .schema import fmt
     model = "impacting model (κ → ∞; the default of orbits)" if p.kappa is None else f"PWL contact model, κ = {p.kappa:g}"
+    if r != 1:
+        model += f", restitution r = {r:g} (eq. 50; δ-expansions are those of r = 1: seeds only)"
     print(f"δ = {p.delta:g}, ε = {p.eps:g}, β = {p.beta:g}; {model}; non-dimensional (eq. 13)")
     print(f"silent solution: {'exists' if s['exists'] else 'does not exist'} (ε_max = {s['eps_max']:.6g})")
     if not found:
@@ -164,6 +172,8 @@ def cmd_orbits(a):
             print(f"  {'':10s} δ-expansion: " + "  ".join(f"{k} = {asym[k]:.10g}" for k in x if k in asym)
                   + f";  exact − expansion: {diff}")
         print(f"  {'':10s} multipliers {_fmt_mult(o.multipliers)};  {o.check}")
+        if o.seeded_by:
+            print(f"  {'':10s} at r = {r:g}: {o.seeded_by}")
         if id(o) in certs:
             print(f"  {'':10s} {certs[id(o)].line()}")
     _print_refused(refused)
@@ -181,16 +191,28 @@ def _print_refused(refused):
 def cmd_locate(a):
     from .loci import locate
     r = locate(a.family, a.m, a.phase, a.event, delta=a.delta, eps=a.eps, beta=a.beta, kappa=a.kappa,
-               digits=a.digits)
+               digits=a.digits, r=1.0 if a.r is None else a.r)
+    js = _locate_json(r, a.kappa)
+    cert = None
+    if a.certify:  # ball-arithmetic proof of the point (certify.py): the parameter enclosed, the orbit there
+        from .certify import certify_located
+        rr = getattr(a, "r", None)
+        cert = certify_located(r, js["orbit"], kappa=a.kappa, restitution=1.0 if rr is None else rr,
+                               prec=a.certify_prec)
+        js["certificate"] = cert.as_json()
     if a.json:
-        _json_out(_locate_json(r, a.kappa))
+        _json_out(js)
         return 0
     free = next(k for k in ("delta", "eps", "beta") if k in r and k not in r["given"])
     given = ", ".join(f"{k} = {v:g}" for k, v in r["given"].items())
+    if r.get("r", 1.0) != 1:
+        given += f", restitution r = {r['r']:g} (the engine's augmented system, seeded by the r = 1 line)"
     print(f"{r['event']} of {r['type']} {r['phase']}-phase at {given}:")
     print(f"  {free} = {r['exact']}   (asymptotic line: {r['asymptotic']:.10g})")
     print("  orbit there: " + ", ".join(f"{k} = {v:.10g}" for k, v in r["orbit"].items()))
     print(f"  verified: {r['check']}")
+    if cert is not None:
+        print(f"  {cert.line()}")
     if r["event"] == "plus1":
         print(f"  a cyclic fold of an imperfect pitchfork: ψ − φ − m/2 = {r['asymmetry']:.6g} there "
               "(the symmetric expansion (119)-(120) is singular on (146))")
@@ -217,11 +239,14 @@ def _locate_json(r, kappa):
     x = {u: r["orbit"][u] for u in fam.unknowns}
     lam = r["multipliers"]  # from the exact root (loci.locate)
     orb = Orbit(fam.family, fam.model, r["m"], r["phase"], x, lam, max(abs(z) for z in lam) < 1,
-                "exact", bool(r["verified"]), r["check"], x, SimpleNamespace(margin=r["margin"]))
-    skip = {"delta", "eps", "beta", "given", "orbit", "m", "model", "asymptotic", "multipliers", "margin"}
+                "exact", bool(r["verified"]), r["check"], x, SimpleNamespace(margin=r["margin"]),
+                r=r.get("r", 1.0), seeded_by="the r = 1 line's seed, solved on the engine's augmented system")
+    skip = {"delta", "eps", "beta", "given", "orbit", "m", "model", "asymptotic", "multipliers", "margin", "r"}
     extra = {k: v for k, v in r.items() if k not in skip}
     extra.update({k: v for k, v in r["orbit"].items() if k not in fam.unknowns})  # e.g. t_hat
-    return _envelope("locate", p, **{**extra, "free": free, "value": r[free], "period": r["m"],
+    head = p if r.get("r", 1.0) == 1 else {**p.as_dict(), "r": r["r"]}
+    return _envelope("locate", head, warnings=p.regime_warnings(), **{**extra, "free": free, "value": r[free],
+                                                                       "period": r["m"],
                                      "asymptotic": r.get("asymptotic"), "orbit": orb.as_json(p)})
 
 
@@ -474,6 +499,9 @@ def build_parser():
                         "its regime, the multipliers' moduli; adds a certificate (docs/json.md)")
     p.add_argument("--certify-prec", type=_whole("--certify-prec", 53, 4096), default=128,
                    help="working precision of --certify in bits (53..4096, default 128)")
+    p.add_argument("--r", type=_number("--r", 0, hi=1), default=None,
+                   help="restitution r in (0, 1] (eq. 50; impacting model only, not with --kappa; default 1): the "
+                        "r = 1 expansions seed the engine at r, or are continued in r from 1 where too far")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
     p.set_defaults(func=cmd_orbits)
 
@@ -495,7 +523,15 @@ def build_parser():
     for name in ("delta", "eps", "beta"):
         p.add_argument(f"--{name}", type=_param(f"--{name}"), default=None)
     p.add_argument("--kappa", type=_param("--kappa"), default=None, help="contact stiffness: PWL model")
+    p.add_argument("--r", type=_number("--r", 0, hi=1), default=None,
+                   help="restitution r in (0, 1] (eq. 50; impacting model only; fold, graze, pd): solved on the "
+                        "engine's augmented system from the r = 1 line's seed")
     p.add_argument("--digits", type=_whole("--digits", 15, 500), default=30)
+    p.add_argument("--certify", action="store_true",
+                   help="prove the point with ball arithmetic (python-flint): an enclosure of the parameter "
+                        "(Krawczyk on the augmented system) and the orbit there; adds a certificate (docs/json.md)")
+    p.add_argument("--certify-prec", type=_whole("--certify-prec", 53, 4096), default=128,
+                   help="working precision of --certify in bits (53..4096, default 128)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_locate)
 

@@ -75,6 +75,13 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--param2", choices=PARAMETERS, default=None, help="the second parameter of --curve")
     p.add_argument("--to2", type=number("--to2", hi=HUGE), default=None, help="the target of --param2")
     p.add_argument("--progress", action="store_true", help="a progress bar on stderr")
+    p.add_argument("--certify", action="store_true",
+                   help="prove every branch point (unique root, admissibility, stability) and every event (an "
+                        "enclosure of the parameter there) with ball arithmetic (python-flint; docs/json.md)")
+    p.add_argument("--certify-every", type=whole("--certify-every", 1, 100_000), default=1, metavar="K",
+                   help="with --certify: prove every K-th branch point only (and the last; events always)")
+    p.add_argument("--certify-prec", type=whole("--certify-prec", 53, 4096), default=128,
+                   help="working precision of --certify in bits (53..4096, default 128)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
     p.set_defaults(func=run)
     return p
@@ -104,7 +111,7 @@ def _start(a, p, r):
     m, fam, phase = int(mt.group(1)), "P1" + mt.group(2), mt.group(3)
     if a.period is not None and a.period != m:
         raise GearRattleError(f"--period {a.period} contradicts --seed-orbit {a.seed_orbit.strip()} (period {m})")
-    found = [o for o in orbits(p, m, exact=True, digits=a.digits, family=fam) if o.m == m and o.phase == phase]
+    found = [o for o in orbits(p, m, exact=True, digits=a.digits, family=fam, r=r) if o.m == m and o.phase == phase]
     if not found:
         raise GearRattleError(f"no {a.seed_orbit.strip()} orbit exists at these parameters (see `gearrattle orbits`)")
     events = [Event(**e) for e in found[0].as_json(p)["events"]]
@@ -121,6 +128,9 @@ def run(a) -> int:
     if a.r is not None and p.kappa is not None:
         raise GearRattleError(f"--r (restitution) applies to the impacting model only (omit --kappa); the PWL "
                               f"contact model (κ = {fmt(p.kappa)}) has none")
+    if a.certify and a.param == "r":
+        raise GearRattleError("--certify: certificates along r are not implemented (r is not a ball parameter of "
+                              "certify.py); continue in eps, delta, beta or kappa")
     if a.param == "r" and a.to > 1:
         raise GearRattleError(f"--to must be a restitution in (0, 1] for --param r (got {a.to:g})")
     curve_opts = [a.curve is not None, a.param2 is not None, a.to2 is not None]
@@ -150,10 +160,18 @@ def run(a) -> int:
                                      digits=a.digits, progress=tick)
     finally:
         bar.close()
+    certs = _certify(a, br) if a.certify else None
     if a.json:
         head = {**p.as_dict(), **({"r": r} if a.r is not None else {})}
         out = dict(param=a.param, to=a.to, digits=a.digits, branch=branch_json(br), events=events_json(br, a.digits),
                    end=br.end)
+        if certs is not None:
+            for js, c in zip(out["branch"], certs["points"]):
+                if c is not None:
+                    js["orbit"]["certificate"] = c.as_json()
+            for js, c in zip(out["events"], certs["events"]):
+                js["certificate"] = c.as_json()
+            out["certify"] = certs["summary"]
         if curve is not None:
             out["curve"] = curve_json(curve, a.to2, a.digits)
         _json_out(_envelope("continue", head, warnings=p.regime_warnings(), **out))
@@ -172,6 +190,15 @@ def run(a) -> int:
               f"{_fmt_mult(o.multipliers):<36} {float(o.admissibility.margin):.3g}")
     for kind, v, o in br.events:
         print(f"  {kind} at {a.param} = {_digits(v, a.digits)}  ({o.type}; multipliers {_fmt_mult(o.multipliers)})")
+    if certs is not None:
+        for c in certs["events"]:
+            print(f"    {c.line()}")
+        sm = certs["summary"]
+        print(f"  certificates: {sm['proven']} of {sm['points']} branch points proven (every {sm['every']}), "
+              f"{sm['events_proven']} of {len(certs['events'])} events, in {sm['seconds']:.2f} s")
+        for i, c in enumerate(certs["points"]):
+            if c is not None and not c.certified:
+                print(f"    point {i}: {c.line()}")
     print(f"  end: {br.end}")
     if curve is not None:
         n1, n2 = curve.params
@@ -189,6 +216,23 @@ def run(a) -> int:
 def _digits(v, digits):
     from .schema import fmt
     return fmt(v, digits)
+
+
+def _certify(a, br) -> dict:
+    """Certificates (certify.py) of every --certify-every-th branch point and of every event."""
+    import time
+
+    from .certify import certify_branch_point, certify_event
+    start = time.perf_counter()
+    n = len(br.points)
+    pts = [certify_branch_point(v, o, br.param, prec=a.certify_prec, digits=a.digits)
+           if (i % a.certify_every == 0 or i == n - 1) else None for i, (v, o) in enumerate(br.points)]
+    evs = [certify_event(ev, sys, br.param, prec=a.certify_prec) for ev, sys in br.located]
+    done = [c for c in pts if c is not None]
+    summary = {"every": a.certify_every, "points": len(done), "proven": sum(c.certified for c in done),
+               "events_proven": sum(c.certified for c in evs), "seconds": round(time.perf_counter() - start, 4),
+               "prec": a.certify_prec}
+    return {"points": pts, "events": evs, "summary": summary}
 
 
 def branch_json(br) -> list:

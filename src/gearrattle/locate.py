@@ -377,10 +377,145 @@ def _pwl_fold(fam, m, phase, given, free, kappa, digits):
     return x, w1[-1], count["solves"]
 
 
+# -- the generic path: the engine's augmented systems (continuation.py) ------------
+
+#: Which multiplier each event's condition puts on the unit circle (continuation.Multiplier's σ).
+_SIGMA = {"fold": -1, "pd": 1}
+
+
+def _engine_condition(fam, event, order, stride):
+    """The continuation.py condition of ``event`` on the engine's unknowns: a multiplier
+    ±1, or the family's grazing (manifest ``conditions.graze``) as a speed of the engine's
+    events or a turning point on one of its legs. ``order[j]``: the family event that is
+    the engine's j-th (by time)."""
+    from . import continuation as C
+    if event in _SIGMA:
+        return C.Multiplier(_SIGMA[event])
+    graze = fam.condition("graze")
+    per = len(fam.manifest["legs"]) // len(fam.walls)  # legs per event: 1 (impacting), 2 (PWL)
+    if graze["kind"] == "speed":
+        role, k = fam.role(graze["unknown"])
+        j = order.index(k)
+        offset = {"speed": 1, "speed_in": 1, "speed_out": 3}[role]
+        return C.Speed(stride * j + offset)
+    i = graze["leg"]
+    return C.Turning(per * order.index(i // per) + i % per, 1 if graze["wall"] == "+" else -1)
+
+
+def generic_point(fam, m, event, given, free, q0, seed, *, kappa=None, r=1.0, digits=30, t_hat=None):
+    """One fold / period-doubling / grazing point through the engine's augmented systems
+    (:mod:`gearrattle.continuation`: the gluing equations of the family's itinerary in
+    event times and speeds, plus :class:`~gearrattle.continuation.Multiplier`,
+    :class:`~gearrattle.continuation.Speed` or :class:`~gearrattle.continuation.Turning`),
+    the free parameter ``free`` an unknown, Newton from the family ``seed`` (its unknowns)
+    and ``q0``; any restitution ``r``.
+
+    Returns (family unknowns as mpf, free parameter, t̂ or None, ExactOrbit); raises
+    GearRattleError when Newton fails or the root is refused by the engine's exact check."""
+    from types import SimpleNamespace
+
+    from . import continuation as C
+    from .itinerary import Event
+    from .orbits import from_engine
+    events = fam.events(seed)
+    # A grazing of a flight on the wall its next contact is on (P(m,1,1) PWL: the −β
+    # contact shrinks to the tangency, σ₂ = v₃ = v₄ = 0): that contact is no leg of the
+    # grazing orbit — solved without it (a zero-length contact makes the system singular)
+    # and put back as the tangency itself.
+    dropped = _shrinking_contact(fam, event)
+    kept = [k for k in range(len(events)) if k != dropped]
+    order = sorted(kept, key=lambda k: events[k].t)
+    ordered = [events[k] for k in order]
+    walls = tuple(1 if e.wall == "+" else -1 for e in ordered)
+    base = {k: (mpmath.mpf(v) if v is not None else None) for k, v in given.items()}
+    base = {"delta": None, "eps": None, "beta": None, **base, "kappa": kappa, "r": r}
+    base[free] = q0
+    setting = C.Setting(walls, m, base, (free,))
+    sh = setting.shooting(mpmath.fp, [float(q0)])
+    x0 = sh.seed(ordered)
+    cond = _engine_condition(fam, event, order, sh.size // len(walls))
+    extra = []
+    if isinstance(cond, C.Turning):
+        t_in = sh._span(mpmath.fp, x0, cond.leg)[0]
+        t_g = t_hat if t_hat is not None else t_in + sh._span(mpmath.fp, x0, cond.leg)[1] / 2
+        extra = [float(t_g) - float(t_in)]
+    sys = C.System(setting, (cond,))
+    w = C._scales(setting, x0, [abs(float(q0))])
+    sys.scale = w[: sys.n] + [1.0] * cond.extra + w[sys.n:]
+    tracer = C.Tracer(sys, digits=digits)
+    try:
+        with mpmath.workdps(digits + 10):
+            if kappa is not None and event in _SIGMA:
+                # A PWL monodromy row (∂/∂t ~ κ) by float64 central differences is noise:
+                # Newton at the working digits from the start.
+                try:
+                    u, _ = C._newton(sys, mpmath.mp, [*x0, *extra, q0], tol=mpmath.mpf(10) ** (-digits - 2),
+                                     maxit=40)
+                except C._Failed as exc:  # κ·ulp noise floor: steps of 10^-(digits-6) are converged
+                    if exc.u is None or not exc.step < mpmath.mpf(10) ** (-digits + 6):
+                        raise
+                    u = exc.u
+            else:
+                u = tracer._solve_square(sys, [*x0, *extra, q0])
+        orb, adm = sys.exact_orbit(u, digits, grazing=event == "graze")
+    except (C._Failed, GearRattleError, ValueError, ZeroDivisionError) as exc:
+        why = str(exc) if isinstance(exc, (C._Failed, GearRattleError)) else "the exact check of the root failed"
+        raise GearRattleError(f"the exact {event} conditions (gluing equations of {setting.type} and "
+                              f"{_CONDITION[event]}, on the engine's unknowns) have no root near the asymptotic seed "
+                              f"{free} = {float(q0):.6g}: {why}; the point may be outside the asymptotic "
+                              "regime") from None
+    x, s, q = sys.split(u)
+    with mpmath.workdps(digits + 10):
+        # A root the engine's check refuses is still returned (orb None): the family's
+        # verify_point decides and reports it, as on the family path.
+        eo = orb or SimpleNamespace(x=[mpmath.mpf(v) for v in x], digits=digits,
+                                    shooting=setting.shooting(mpmath.mp, q))
+        sh_mp = eo.shooting
+        th = None
+        if isinstance(cond, C.Turning):
+            th = sh_mp._span(mpmath.mp, eo.x, cond.leg)[0] + s[0][0]
+        if dropped is None:
+            fx = from_engine(fam, eo, events)
+        else:
+            per = from_engine_events(eo, [events[k] for k in kept])
+            zero = mpmath.mpf(0)
+            per.insert(dropped, {"t": th, "v_in": zero, "v_out": zero, "duration": zero})
+            fx = fam.from_events(per)
+    return fx, q[0], th, orb
+
+
+def _shrinking_contact(fam, event):
+    """The family event whose contact shrinks to the grazing tangency, or None: a PWL
+    turning-point graze on the wall of the event right after the grazing leg."""
+    if event != "graze" or fam.model != "pwl":
+        return None
+    graze = fam.condition("graze")
+    if graze["kind"] != "turning point":
+        return None
+    per = len(fam.manifest["legs"]) // len(fam.walls)
+    k = (graze["leg"] // per + 1) % len(fam.walls)
+    return k if k != graze["leg"] // per and fam.walls[k] == graze["wall"] else None
+
+
+def from_engine_events(eo, events) -> list:
+    """Per event (in the order of ``events``) t, v_in, v_out (and duration) of an engine orbit."""
+    order = sorted(range(len(events)), key=lambda k: events[k].t)
+    stride = 2 if eo.shooting.impacting else 4
+    per = [None] * len(events)
+    for j, k in enumerate(order):
+        xs = eo.x[stride * j: stride * (j + 1)]
+        if stride == 2:
+            per[k] = {"t": xs[0], "v_in": xs[1], "v_out": xs[1]}
+        else:
+            per[k] = {"t": xs[0], "v_in": xs[1], "v_out": xs[3], "duration": xs[2] - xs[0]}
+    return per
+
+
 # -- locate ------------------------------------------------------------------------
 
 def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None, beta=None, kappa=None,
-           digits: int = 30, reject: bool = True, seed: dict | None = None) -> dict:
+           digits: int = 30, reject: bool = True, seed: dict | None = None, r: float = 1.0,
+           path: str = "generic") -> dict:
     """Solve the exact bifurcation conditions for the one of (δ, ε, β) not given.
 
     The point's orbit is checked a posteriori (:func:`verify_point`); the result carries
@@ -399,12 +534,26 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
     ``seed``: unknowns to start from instead of the asymptotic orbit (a neighbouring
     exact point, when :func:`loci` continues along a line).
 
+    ``path``: "generic" (default) solves fold, period-doubling and grazing points on the
+    engine's augmented systems (:func:`generic_point`, continuation.py), for any
+    restitution ``r``; "family" on the family module's own gluing equations (r = 1 only),
+    kept as the independent check tests/test_generic_path.py compares against. The PWL
+    fold is found by :func:`_pwl_fold` on the family path, and on the generic path from
+    the impacting fold made contacts (falling back to :func:`_pwl_fold` where that seed is
+    too far: ``solved_by`` says which); the +1 point (``plus1``) by :func:`_plus1_fold`.
+
     The result's ``orbit`` holds the unknowns as floats, ``orbit_exact`` the same at
     ``digits`` digits (strings). For the P(m,1,0) graze both also carry ``t_hat``, the
     time t̂ = φ + m/2 + … of the freeplay minimum y' = 0 on y = −β (eq. 69).
     """
     m = whole("m", m, 1, 64)
     digits = whole("digits", digits, 15, 500)
+    if path not in ("generic", "family"):
+        raise GearRattleError(f"path must be 'generic' or 'family' (got {path!r})")
+    r = _check_r(r, kappa)
+    if r != 1 and (path == "family" or event == "plus1"):
+        raise GearRattleError(f"--r: restitution r = {r:g} needs the generic path (fold, graze, pd); the family "
+                              "equations and the +1 continuation are those of r = 1")
     if phase not in ("in", "out"):
         raise GearRattleError(f"phase must be 'in' or 'out' (got {phase!r})")
     if event not in EVENTS:
@@ -467,11 +616,31 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
             if abs(float(q) - q0) > 0.25 * q0:
                 raise GearRattleError(f"the nearest multiplier +1 is at {free} = {float(q):.6g}, far from the "
                                       f"asymptotic line ({q0:.6g}): no +1 point of this orbit near (146)")
-        elif event == "fold" and fam.model == "pwl":
+        elif event == "fold" and fam.model == "pwl" and (path == "family" or not _generic_pwl_fold(
+                fam, m, phase, given, free, kappa, digits, seed, extra_out)):
             xs, q, solves = _pwl_fold(fam, m, phase, given, free, kappa, digits)
             z = list(xs) + [q]
             extra_out["solved_by"] = (f"turning point of the branch through the impacting fold, followed in φ "
                                    f"({solves} orbit solves)")
+        elif event == "fold" and fam.model == "pwl":
+            z = extra_out.pop("_z")
+        elif path == "generic":
+            p0 = Params(vals["delta"], vals["eps"], vals["beta"], kappa)
+            start = seed
+            seed = _orbit_seed(fam, m, phase, event, p0)
+            if start is not None:
+                seed = {**seed, **{u: float(v) for u, v in start.items()}}
+            th = None
+            if graze_tau:
+                th = seed.get("t_hat")
+            fx, q, th, extra_out["_orbit"] = generic_point(fam, m, event, given, free, mpmath.mpf(q0), seed,
+                                                           kappa=kappa, r=r, digits=digits, t_hat=th)
+            z = [fx[u] for u in fam.unknowns] + [q] + ([th] if graze_tau else [])
+            for i, u in enumerate(fam.unknowns):
+                if u in fam.times and abs(float(z[i]) - seed[u]) > 0.25:
+                    raise GearRattleError(f"the exact {event} conditions converged to another solution "
+                                          f"({u} = {float(z[i]):.6g}, seed {seed[u]:.6g}); no {event} of this "
+                                          "orbit here")
         else:
             p0 = Params(vals["delta"], vals["eps"], vals["beta"], kappa)
             start = seed
@@ -513,7 +682,8 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
     solved = {**given, free: float(z[n])}
     p = Params(solved["delta"], solved["eps"], solved["beta"], kappa)
     x_exact = dict(zip(fam.unknowns, z[:n]))
-    adm = verify_point(fam, event, x_exact, m, p, digits)
+    gen_orb = extra_out.pop("_orbit", None)  # the engine's orbit at the point (generic path)
+    adm = verify_point(fam, event, x_exact, m, p, digits)  # the legs from the unknowns hold at any r
     ok, reason, check = adm.ok, adm.reason, adm.message
     if not ok and event == "plus1":
         check += ("; on the +1 line (146) v₂₁ = 4β₁mπ²/(m²π² − 4) − mπ, negative wherever the line is "
@@ -525,7 +695,7 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
            "type": fam.label(m), "m": m, "phase": phase, "given": given,
            "orbit": orbit, "orbit_exact": orbit_text, "digits": digits, "exact": exact_text,
            "verified": ok, "check": check, "reason": reason, "margin": float(adm.margin),
-           "multipliers": _point_multipliers(fam, x_exact, m, p),
+           "multipliers": (_point_multipliers(fam, x_exact, m, p) if r == 1 else list(gen_orb.multipliers)),
            "in_regime": p.eps < 4 * math.pi * p.delta, **extra_out}
     if graze_tau:
         # The time of the graze itself, y' = 0 on y = −β (eq. 69), not measured from φ.
@@ -533,7 +703,45 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
         out["orbit_exact"]["t_hat"] = t_hat_text
     if kappa:
         out["given"]["kappa"] = kappa
+    if r != 1:
+        out["r"] = r
     return out
+
+
+def _check_r(r, kappa) -> float:
+    try:
+        rf = float(r)
+    except (TypeError, ValueError):
+        rf = math.nan
+    if not 0 < rf <= 1:
+        raise GearRattleError(f"--r must be a restitution in (0, 1] (got {r!r})")
+    if kappa is not None and rf != 1:
+        raise GearRattleError(f"--r (restitution) applies to the impacting model only (omit --kappa); the PWL "
+                              f"contact model (κ = {kappa:g}) has none")
+    return rf
+
+
+def _generic_pwl_fold(fam, m, phase, given, free, kappa, digits, seed, out) -> bool:
+    """The PWL fold on the generic path, from the impacting fold made contacts (σ =
+    π/√(2κ), eq. 34): True with ``out["_z"]`` (unknowns, free parameter) set, or False
+    where Newton does not reach an admissible fold from there (then :func:`_pwl_fold`)."""
+    try:
+        imp = locate(fam.family, m, phase, "fold", **given, digits=max(digits, 20), reject=False)
+        q0 = mpmath.mpf(imp["exact"])
+        d = q0 if free == "delta" else mpmath.mpf(given["delta"])
+        x_imp = {u: mpmath.mpf(v) for u, v in imp["orbit_exact"].items()}
+        start = _from_impact(fam, x_imp, flow_mp.contact_time(d, mpmath.mpf(kappa)))
+        s0 = {u: float(v) for u, v in zip(fam.unknowns, start)}
+        if seed is not None:
+            s0.update({u: float(v) for u, v in seed.items()})
+        fx, q, _, _ = generic_point(fam, m, "fold", given, free, q0, s0, kappa=kappa, digits=digits)
+    except (GearRattleError, ValueError, ZeroDivisionError):
+        return False
+    if any(u in fam.times and abs(float(fx[u]) - s0[u]) > 0.1 for u in fam.unknowns):
+        return False
+    out["_z"] = [fx[u] for u in fam.unknowns] + [q]
+    out["solved_by"] = "the engine's augmented system (continuation.py), from the impacting fold made contacts"
+    return True
 
 
 def _point_multipliers(fam, x, m, p) -> list:

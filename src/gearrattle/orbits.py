@@ -73,6 +73,10 @@ class Orbit:
     #: The exact itinerary check of the exact root (admissibility.py): margin, turning points.
     admissibility: object = None
     orbit: object = None
+    #: Restitution the orbit was solved at (eq. 50; impacting model), and at r ≠ 1 how it
+    #: was reached from the r = 1 seed: "seeded at r" or "continued in r from 1 (n points)".
+    r: float = 1.0
+    seeded_by: str | None = None
 
     @property
     def type(self) -> str:
@@ -86,6 +90,8 @@ class Orbit:
         """The δ-expansion of every unknown at ``params``, or None where none is generated."""
         if self.method == "asymptotic":
             return {k: float(v) for k, v in self.values.items()}
+        if self.r != 1:
+            return None  # the generated δ-expansions are those of r = 1 (elastic impacts)
         fam = families.get(self.family, self.model)
         if not fam.has_expansion(self.phase, self.m):
             return None
@@ -113,6 +119,9 @@ class Orbit:
         if digits is not None:
             out["digits"] = int(digits)
         out["check"] = self.check
+        if self.r != 1:
+            out["r"] = float(self.r)
+            out["seeded_by"] = self.seeded_by
         return out
 
 
@@ -228,8 +237,13 @@ def multipliers(fam, x: dict, m: int, params: Params, exact=False):
 # -- the user-facing call ---------------------------------------------------------------
 
 def orbits(params: Params, m_max: int = 4, exact: bool = False, digits: int = 30,
-           family: str | None = None, progress=None, refused: list | None = None) -> list[Orbit]:
+           family: str | None = None, progress=None, refused: list | None = None, r: float = 1.0) -> list[Orbit]:
     """Every orbit of every family (m ≤ m_max, each phase) that exists here.
+
+    ``r``: restitution (eq. 50; impacting model only). The family expansions are those of
+    r = 1; they seed the engine at r directly, and where that fails the r = 1 orbit is
+    continued in r down to ``r`` (:func:`gearrattle.continuation.continue_orbit`); each
+    orbit's ``seeded_by`` says which.
 
     Roots of the gluing equations whose trajectory fails the exact itinerary check are
     not orbits; with ``refused`` (a list) they are reported there with the reason.
@@ -237,6 +251,7 @@ def orbits(params: Params, m_max: int = 4, exact: bool = False, digits: int = 30
     ``progress(done, total)``, if given, is called after each (family, m, phase) tried."""
     m_max = whole("m_max", m_max, 1, 64)
     digits = whole("digits", digits, 15, 1000)
+    r = engine._restitution(r, params)
     out = []
     if family is not None:
         family = families.get(family, params.model).family  # any accepted spelling; raises with the list
@@ -247,7 +262,7 @@ def orbits(params: Params, m_max: int = 4, exact: bool = False, digits: int = 30
     for fam in fams:
         for m in range(1, m_max + 1):
             for phase in fam.phases:
-                orb = one_orbit(fam, m, phase, params, exact, digits, refused)
+                orb = one_orbit(fam, m, phase, params, exact, digits, refused, r=r)
                 if orb is not None:
                     out.append(orb)
                 done += 1
@@ -256,12 +271,19 @@ def orbits(params: Params, m_max: int = 4, exact: bool = False, digits: int = 30
     return out
 
 
-def solve(fam, m: int, params: Params, seed: dict, digits: int = 30):
+def solve(fam, m: int, params: Params, seed: dict, digits: int = 30, r: float = 1.0):
     """The verified exact orbit near ``seed`` (the family's unknowns), by the engine:
     (unknowns as mpf, :class:`~gearrattle.engine.ExactOrbit`). Raises
     :class:`gearrattle.engine.NoOrbit` (no root, or a root the exact check refuses)."""
     events = fam.events(seed)
-    eo = engine.solve(events, m, params, digits=digits)
+    eo = engine.solve(events, m, params, r=r, digits=digits)
+    return from_engine(fam, eo, events), eo
+
+
+def from_engine(fam, eo, events) -> dict:
+    """The family's unknowns (mpf) of an engine orbit of the family's itinerary; ``events``
+    (the seed's, family order) fix which engine event is which family event (by time order)."""
+    digits = eo.digits
     # The engine orders the events by time (a stable sort, as here): its j-th is ours order[j].
     order = sorted(range(len(events)), key=lambda k: events[k].t)
     stride = 2 if eo.shooting.impacting else 4
@@ -273,10 +295,32 @@ def solve(fam, m: int, params: Params, seed: dict, digits: int = 30):
                 per[k] = {"t": xs[0], "v_in": xs[1], "v_out": xs[1]}
             else:
                 per[k] = {"t": xs[0], "v_in": xs[1], "v_out": xs[3], "duration": xs[2] - xs[0]}
-    return fam.from_events(per), eo
+    return fam.from_events(per)
 
 
-def one_orbit(fam, m, phase, params, exact=False, digits=30, refused: list | None = None) -> Orbit | None:
+def _by_restitution(fam, m, params, seed, digits, r):
+    """(unknowns, ExactOrbit, how) at restitution r < 1: the r = 1 seed solved at r
+    directly, else the r = 1 orbit continued in r from 1 to r (continuation.py)."""
+    try:
+        ex, eo = solve(fam, m, params, seed, digits, r=r)
+        return ex, eo, "the r = 1 expansion solved at r directly"
+    except engine.NoOrbit as exc:
+        first = exc
+    from . import continuation
+    ex1, eo1 = solve(fam, m, params, seed, digits)  # NoOrbit: none at r = 1 to continue from
+    try:
+        br = continuation.continue_orbit(eo1, "r", r, digits=digits)
+    except GearRattleError:
+        raise first from None
+    v, eo = br.points[-1]
+    if not br.end.startswith("reached the target"):
+        raise engine.NoOrbit(f"continued in r from 1, the orbit ends before r = {r:g}: {br.end}", "continuation ended",
+                             first.admissibility)
+    return from_engine(fam, eo, fam.events(ex1)), eo, f"continued in r from 1 ({len(br.points)} points)"
+
+
+def one_orbit(fam, m, phase, params, exact=False, digits=30, refused: list | None = None,
+              r: float = 1.0) -> Orbit | None:
     """The verified orbit of one type and phase, or None. A root of the gluing equations
     that fails the exact itinerary check is not an orbit: it is appended to ``refused``
     (type, phase, model, reason, message) when a list is given."""
@@ -290,8 +334,12 @@ def one_orbit(fam, m, phase, params, exact=False, digits=30, refused: list | Non
             return None
     except (ZeroDivisionError, ValueError, OverflowError, GearRattleError):
         return None
+    how = None
     try:
-        ex, eo = solve(fam, m, params, asym, digits if exact else 20)
+        if r == 1:
+            ex, eo = solve(fam, m, params, asym, digits if exact else 20)
+        else:
+            ex, eo, how = _by_restitution(fam, m, params, asym, digits if exact else 20, r)
     except engine.NoOrbit as exc:
         if exc.admissibility is not None and refused is not None:
             refused.append({"type": fam.label(m), "phase": phase, "model": fam.model,
@@ -299,7 +347,7 @@ def one_orbit(fam, m, phase, params, exact=False, digits=30, refused: list | Non
         return None
     except GearRattleError:
         return None  # a seed the engine cannot start from (events spanning a period): no orbit here
-    if not _same_branch(fam, asym, ex):
+    if how is None and not _same_branch(fam, asym, ex):
         return None  # Newton wandered to another orbit type's root: not this branch
     # Without a generated expansion there is no asymptotic answer to report: say so.
     use_exact = exact or not has_exp
@@ -309,8 +357,10 @@ def one_orbit(fam, m, phase, params, exact=False, digits=30, refused: list | Non
     # time is an O(1) error in the PWL multipliers (P(m,1,1) is expanded to δ¹ only).
     method = "exact" if exact else ("asymptotic" if has_exp else "exact (seeded by the impacting orbit)")
     adm = eo.admissibility
+    if r != 1:
+        values, method = ex, "exact"  # the expansions are those of r = 1
     return Orbit(fam.family, fam.model, m, phase, {k: float(v) for k, v in values.items()}, eo.multipliers,
-                 eo.stable, method, True, adm.message, ex, adm, eo)
+                 eo.stable, method, True, adm.message, ex, adm, eo, r, how)
 
 
 def _same_branch(fam, asym, ex) -> bool:

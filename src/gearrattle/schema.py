@@ -55,7 +55,9 @@ ORBIT = {
     "phase": Null(OneOf("in", "out")),
     "model": OneOf("impact", "pwl"),
     "events": [EVENT],                # impacts (impact) or contacts (pwl), by t in [0, period)
-    "multipliers": [[NUMBER]],        # [[re, im], [re, im]], largest modulus first
+    # [[re, im], [re, im]], largest modulus first; null at a grazing impact (v = 0), where
+    # the saltation matrix (52) is singular.
+    "multipliers": [[Null(NUMBER)]],
     "stable": bool,                   # every |multiplier| < 1
     "verified": bool,                 # exact root with the right itinerary
     "margin": Null(NUMBER),           # grazing margin (exact admissibility check), null until known
@@ -66,23 +68,36 @@ ORBIT = {
     "t0?": NUMBER,                    # engine orbits: the strobe origin the events' t are measured from
     "strobe?": [NUMBER],              # engine orbits: [y, y'] at t0
     "certificate?": object,           # --certify: CERTIFICATE (ball-arithmetic proofs, certify.py)
+    "r?": NUMBER,                     # restitution, when ≠ 1 (orbits/locate --r)
+    "seeded_by?": Null(str),          # at r ≠ 1: solved at r from the r = 1 seed, or continued in r from 1
 }
 
 #: --certify (certify.py): every enclosure a string "midpoint ± radius" (the ball contains it).
 CERT_LEG = {"regime": OneOf("freeplay", "contact_plus", "contact_minus"), "wall": OneOf("+", "-"),
-            "t_in": str, "duration": str, "v_in": str, "v_out": str, "y_range": [str], "pieces": int}
+            "t_in": str, "duration": str, "v_in": str, "v_out": str, "y_range": [str], "pieces": int,
+            # a grazing point: the one tangency allowed (time, wall, y'' there, the neighbourhood it decides)
+            "touch?": {"at": str, "wall": OneOf("+", "-"), "curvature": str, "neighbourhood": [str]}}
 CERTIFICATE = {
     "certified": bool, "prec": int, "failed": Null(OneOf("root", "admissibility", "stability")),
     "message": str, "seconds": NUMBER,
-    "params": {"delta": str, "eps": str, "beta": str, "kappa?": str, "convention": OneOf("decimal", "binary")},
+    # (a bifurcation point's free parameter is absent here: it is the unknown "parameter" encloses)
+    "params": {"delta?": str, "eps?": str, "beta?": str, "kappa?": str, "convention": OneOf("decimal", "binary")},
     "root": {"certified": bool, "message": str, "method": str, "contraction?": str, "unknowns?": {"*": str},
              "box?": {"*": str}, "box_radius?": str, "failed_unknowns?": [str]},
     "admissibility": Null({"certified": bool, "message": str, "legs?": [CERT_LEG], "reason?": str, "leg?": int}),
-    "stability": Null({"certified": bool, "message": str, "verdict": OneOf("stable", "unstable", "undecided"),
+    "stability": Null({"certified": bool, "message": str,
+                       "verdict": OneOf("stable", "unstable", "undecided", "fold", "period-doubling"),
                        "trace": str, "det": str, "multipliers": [[str]], "moduli": [str], "inside": [bool],
                        "outside": [bool]}),
 }
+#: Bifurcation points (locate/continue --certify): the event and the enclosure of the free parameter.
+CERTIFICATE["event?"] = OneOf("fold", "period-doubling", "grazing")
+CERTIFICATE["parameter?"] = {"certified": bool, "message": str, "name": OneOf("delta", "eps", "beta", "kappa"),
+                             "kind?": OneOf("fold", "period-doubling", "grazing"), "value?": str, "bounds?": [str],
+                             "radius?": str, "relative_radius?": str}
 ORBIT["certificate?"] = CERTIFICATE
+#: continue --certify: what was proven and what it cost.
+CERTIFY_SUMMARY = {"every": int, "points": int, "proven": int, "events_proven": int, "seconds": NUMBER, "prec": int}
 
 SILENT = {"exists": bool, "eps_max": NUMBER, "note?": str}
 
@@ -98,7 +113,7 @@ COMMANDS = {
     "locate": {"event": str, "type": str, "family": str, "period": int, "phase": OneOf("in", "out"),
                "free": OneOf("delta", "eps", "beta"), "value": NUMBER, "exact": str, "digits": int,
                "asymptotic": Null(NUMBER), "in_regime": bool, "verified": bool, "check": str,
-               "reason?": Null(str), "orbit": ORBIT, "*": object},
+               "reason?": Null(str), "orbit": ORBIT, "certificate?": CERTIFICATE, "*": object},
     "loci": {"family": str, "period": int, "plane": str, "lines": [LINE]},
     "check": {"family": str, "type": str, "phase": str, "scaling": dict, "deltas": [NUMBER], "digits": int,
               "rows": [dict], "exact": [dict]},
@@ -115,8 +130,8 @@ COMMANDS = {
     "continue": {"param": OneOf("eps", "delta", "beta", "kappa", "r"), "to": NUMBER, "digits": int,
                  "branch": [{"orbit": ORBIT, "*": NUMBER}],
                  "events": [{"kind": OneOf("fold", "period-doubling", "grazing"), "exact": str, "orbit": ORBIT,
-                             "*": NUMBER}],
-                 "end": str,
+                             "certificate?": CERTIFICATE, "*": NUMBER}],
+                 "end": str, "certify?": CERTIFY_SUMMARY,
                  "curve?": {"kind": OneOf("fold", "period-doubling", "grazing"), "params": [str], "to": NUMBER,
                             "points": [{"orbit": ORBIT, "*": NUMBER}],
                             "codim2": [{"kind": str, "curves": [str], "exact": {"*": str}, "orbit": ORBIT,

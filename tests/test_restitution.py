@@ -1,0 +1,92 @@
+"""Restitution r (eq. 50) in `orbits`, `continue` and `locate` (issue 10, item 7).
+
+* r = 1 changes nothing: `orbits` and `orbits --r 1` at Fig. 17 are byte-for-byte the
+  output recorded before r existed (tests/golden/, written by the r-free code);
+* at r < 1 the P(m,1,0) orbit `orbits --r` lists is an orbit of the simulator with that
+  restitution: from its entry state one period (m periods) of `simulate(kappa=None, r=R)`
+  comes back to it, and the stable one is returned to after 50 periods;
+* where the r = 1 seed is too far, the orbit is continued in r from 1, or the reason there
+  is none is the fold in r (P(1,1,0) at Fig. 17: in- and out-of-phase meet at r ≈ 0.9036);
+* `--r` with `--kappa` is refused (exit 2, one line naming the option).
+"""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from gearrattle import continuation, families
+from gearrattle.orbits import entry_state, orbits, solve
+from gearrattle.params import Params
+from gearrattle.simulation import simulate
+
+GOLDEN = Path(__file__).parent / "golden"
+P17 = Params(5e-5, 1e-4, 6e-4)
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "gearrattle.cli", *args], capture_output=True, text=True)
+
+
+def test_r1_unchanged_text():
+    want = (GOLDEN / "orbits_fig17.txt").read_text()
+    assert run("orbits").stdout == want
+    assert run("orbits", "--r", "1").stdout == want
+
+
+def test_r1_unchanged_json():
+    want = (GOLDEN / "orbits_fig17.json").read_text()
+    assert run("orbits", "--r", "1", "--json").stdout == want
+
+
+def test_r_with_kappa_refused():
+    res = run("orbits", "--r", "0.9", "--kappa", "1e8")
+    assert res.returncode == 2
+    assert "--r" in res.stderr and len(res.stderr.strip().splitlines()) == 1
+    res = run("orbits", "--r", "1.5")
+    assert res.returncode == 2 and "--r" in res.stderr
+
+
+@pytest.mark.parametrize("r", [0.95])
+def test_p10_at_r_against_simulation(r):
+    found = orbits(P17, 1, family="P10", r=r)
+    assert {o.phase for o in found} == {"in", "out"}
+    for o in found:
+        assert o.r == r and o.seeded_by
+        js = o.as_json(P17)
+        assert js["r"] == r and js["asymptotic"] is None
+        ev = js["events"][0]
+        assert ev["v_out"] == pytest.approx(r * ev["v_in"], rel=1e-12)  # y' ↦ −r y' (eq. 50)
+        t, y, v = entry_state(o, P17)
+        tr = simulate(P17.delta, P17.eps, P17.beta, None, y0=y, v0=v, t0=t, periods=o.m, r=r)
+        tf, yf, vf = tr.final
+        assert tf == pytest.approx(t + o.m, abs=1e-12)
+        assert yf == pytest.approx(y, abs=1e-15)
+        # back at the wall, just before the impact: y' = v_in = v_out / r
+        assert vf == pytest.approx(-v / r, rel=1e-9)
+        if o.stable:
+            y0, v0 = (float(z) for z in o.orbit.strobe())
+            tr = simulate(P17.delta, P17.eps, P17.beta, None, y0=y0, v0=v0, t0=0.0, periods=50 * o.m, r=r)
+            assert tr.final[1] == pytest.approx(y0, rel=1e-9)
+            assert tr.final[2] == pytest.approx(v0, rel=1e-7)
+
+
+def test_fold_in_r_at_fig17():
+    """No P(1,1,0) at r = 0.9: continued in r from 1 both orbits reach a fold first."""
+    fam = families.get("P10", "impact")
+    seed = {u: fam.expansion(u, "out", 1, P17) for u in fam.unknowns}
+    _, eo = solve(fam, 1, P17, seed, 20)
+    br = continuation.continue_orbit(eo, "r", 0.9, digits=20)
+    assert br.end.startswith("fold at r = 0.9035")
+    assert [k for k, _, _ in br.events] == ["fold"]
+    assert not [o for o in orbits(P17, 1, family="P10", r=0.9)]
+
+
+def test_continue_and_locate_take_r():
+    res = run("continue", "--seed-orbit", "P(1,1,0) out", "--r", "0.95", "--param", "eps", "--to", "1.05e-4",
+              "--max-steps", "5", "--json")
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout)
+    assert out["params"]["r"] == 0.95
