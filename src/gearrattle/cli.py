@@ -25,7 +25,7 @@ import textwrap
 from .cli_args import Parser as _Parser
 from .cli_args import number as _number
 from .cli_args import whole as _whole
-from .cli_args import HUGE
+from .cli_args import HUGE, certify_options, model_options, restitution_option
 from .params import FIG17  # the paper's Fig. 17 parameters: the defaults
 
 
@@ -47,15 +47,6 @@ def _family(text):
         return families.resolve(text)
     except GearRattleError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
-
-
-def _params_args(p, kappa_default=None, need_beta=True):
-    p.add_argument("--delta", type=_param("--delta"), default=FIG17["delta"], help="damping δ > 0 (default 5e-5)")
-    p.add_argument("--eps", type=_param("--eps"), default=FIG17["eps"], help="forcing ε > 0 (default 1e-4)")
-    if need_beta:
-        p.add_argument("--beta", type=_param("--beta"), default=FIG17["beta"], help="half-backlash β > 0 (default 6e-4)")
-    p.add_argument("--kappa", type=_param("--kappa"), default=kappa_default,
-                   help="contact stiffness κ > 0: PWL model; omit for the impacting model")
 
 
 def _json_out(obj):
@@ -479,13 +470,13 @@ def build_parser():
     sub = ap.add_subparsers(dest="command", metavar="COMMAND")  # sub-parsers are _Parser too
 
     p = sub.add_parser("silent", help="does the permanent-contact (silent) solution exist? eqs. (22)-(23)")
-    _params_args(p, need_beta=False)
+    model_options(p, need_beta=False)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_silent)
 
     p = sub.add_parser("orbits", help="rattling P(m,1,0)/P(m,1,1) orbits at given parameters",
                        description=_ORBITS_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
-    _params_args(p)
+    model_options(p)
     p.add_argument("--m-max", type=_whole("--m-max", 1, 64), default=4, help="largest period m (1..64, default 4)")
     p.add_argument("--family", type=_family, default=None, help="P10 or P11 (default: all)")
     p.add_argument("--exact", action="store_true",
@@ -494,14 +485,8 @@ def build_parser():
                    help="solve to N digits and print N significant digits (15..1000; default: solve to 30, "
                         "print 10); in --json, N > 17 writes the unknowns as decimal strings")
     p.add_argument("--progress", action="store_true", help="a progress bar on stderr even when it is not a terminal")
-    p.add_argument("--certify", action="store_true",
-                   help="prove each orbit with ball arithmetic (python-flint): a unique root in a box, every leg in "
-                        "its regime, the multipliers' moduli; adds a certificate (docs/json.md)")
-    p.add_argument("--certify-prec", type=_whole("--certify-prec", 53, 4096), default=128,
-                   help="working precision of --certify in bits (53..4096, default 128)")
-    p.add_argument("--r", type=_number("--r", 0, hi=1), default=None,
-                   help="restitution r in (0, 1] (eq. 50; impacting model only, not with --kappa; default 1): the "
-                        "r = 1 expansions seed the engine at r, or are continued in r from 1 where too far")
+    certify_options(p)
+    restitution_option(p, ": the r = 1 expansions seed the engine at r, or are continued in r from 1 where too far")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
     p.set_defaults(func=cmd_orbits)
 
@@ -523,15 +508,9 @@ def build_parser():
     for name in ("delta", "eps", "beta"):
         p.add_argument(f"--{name}", type=_param(f"--{name}"), default=None)
     p.add_argument("--kappa", type=_param("--kappa"), default=None, help="contact stiffness: PWL model")
-    p.add_argument("--r", type=_number("--r", 0, hi=1), default=None,
-                   help="restitution r in (0, 1] (eq. 50; impacting model only; fold, graze, pd): solved on the "
-                        "engine's augmented system from the r = 1 line's seed")
+    restitution_option(p, "; fold, graze, pd: solved on the engine's augmented system from the r = 1 line's seed")
     p.add_argument("--digits", type=_whole("--digits", 15, 500), default=30)
-    p.add_argument("--certify", action="store_true",
-                   help="prove the point with ball arithmetic (python-flint): an enclosure of the parameter "
-                        "(Krawczyk on the augmented system) and the orbit there; adds a certificate (docs/json.md)")
-    p.add_argument("--certify-prec", type=_whole("--certify-prec", 53, 4096), default=128,
-                   help="working precision of --certify in bits (53..4096, default 128)")
+    certify_options(p, "the point", "an enclosure of the parameter (Krawczyk on the augmented system) and the orbit there")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_locate)
 
@@ -582,7 +561,7 @@ def build_parser():
     p = sub.add_parser("compare", help="PWL and impacting orbits side by side, with predicted differences")
     p.add_argument("--family", type=_family, default=DEFAULT_FAMILY)
     p.add_argument("--m", type=_whole("--m", 1, 64), default=1)
-    _params_args(p, kappa_default=FIG17["kappa"])
+    model_options(p, kappa_default=FIG17["kappa"])
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_compare)
 

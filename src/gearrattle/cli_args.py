@@ -114,3 +114,51 @@ def version() -> str:
         return _v("gearrattle")
     except PackageNotFoundError:
         return "unknown (not installed)"
+
+
+# -- option groups several commands share (one definition, one help text) --------------
+
+def _sci(x) -> str:
+    """A default as the paper writes it: 5e-5, 1e-4, 1e8."""
+    m, e = f"{x:.6e}".split("e")
+    return f"{m.rstrip('0').rstrip('.')}e{int(e)}"
+
+
+def model_options(p, *, kappa_default=None, need_beta=True, defaults=None):
+    """--delta, --eps, --beta, --kappa of eq. (14), Fig. 17 defaults; no --kappa: impacting."""
+    from .params import FIG17
+    d = defaults or FIG17
+    p.add_argument("--delta", type=number("--delta", hi=HUGE), default=d["delta"], help=f"damping δ > 0 (default {_sci(d['delta'])})")
+    p.add_argument("--eps", type=number("--eps", hi=HUGE), default=d["eps"], help=f"forcing ε > 0 (default {_sci(d['eps'])})")
+    if need_beta:
+        p.add_argument("--beta", type=number("--beta", hi=HUGE), default=d["beta"],
+                       help=f"half-backlash β > 0 (default {_sci(d['beta'])})")
+    p.add_argument("--kappa", type=number("--kappa", hi=HUGE), default=kappa_default,
+                   help=(f"contact stiffness κ > δ²/8 of the PWL model (default {_sci(kappa_default)})" if kappa_default
+                         else "contact stiffness κ > δ²/8: the PWL model; omit for the impacting model"))
+
+
+def restitution_option(p, more: str = ""):
+    """--r: the restitution of the impact law y' ↦ −r·y' (eq. 50 generalised)."""
+    p.add_argument("--r", type=number("--r", 0, hi=1), default=None,
+                   help="restitution r in (0, 1] (eq. 50; impacting model only, not with --kappa; default 1)" + more)
+
+
+def strobe_start_options(p, *, required: bool):
+    """--period, --state Y V, --t0: an orbit given by a strobe state on it."""
+    from .simulation import M_MAX_MAX, T0_MAX, T0_WHY
+    p.add_argument("--period", type=whole("--period", 1, M_MAX_MAX), required=required, default=None,
+                   help=f"period N of the orbit in forcing periods, 1..{M_MAX_MAX}")
+    p.add_argument("--state", type=number("--state", -HUGE, strict=False, hi=HUGE), nargs=2, required=required,
+                   default=None, metavar=("Y", "V"), help="the strobe state (y, y') at t0 on the orbit")
+    p.add_argument("--t0", type=number("--t0", -T0_MAX, strict=False, hi=T0_MAX, why=T0_WHY), default=0.0,
+                   help="the strobe time of --state, in [-1e7, 1e7] (default 0)")
+
+
+def certify_options(p, what: str = "each orbit", proves: str = "a unique root in a box, every leg in its "
+                    "regime, the multipliers' moduli"):
+    """--certify and --certify-prec (certify.py, python-flint ball arithmetic)."""
+    p.add_argument("--certify", action="store_true",
+                   help=f"prove {what} with ball arithmetic (python-flint): {proves}; adds a certificate (docs/json.md)")
+    p.add_argument("--certify-prec", type=whole("--certify-prec", 53, 4096), default=128,
+                   help="working precision of --certify in bits (53..4096, default 128)")

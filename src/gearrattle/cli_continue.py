@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 
 from .errors import GearRattleError
-from .params import FIG17
 
 _DESCRIPTION = """\
 Follow an exact orbit of any type in one parameter (--param eps, delta, beta, kappa or
@@ -36,25 +35,15 @@ period-doubling line ending on a grazing line)."""
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    from .cli_args import HUGE, number, whole
+    from .cli_args import (HUGE, certify_options, model_options, number, restitution_option,
+                           strobe_start_options, whole)
     from .continuation import KINDS, PARAMETERS
-    from .simulation import M_MAX_MAX, T0_MAX, T0_WHY
 
     p = subparsers.add_parser("continue", help="follow an orbit in a parameter: folds, period doublings, grazings",
                               description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--delta", type=number("--delta", hi=HUGE), default=FIG17["delta"], help="damping δ > 0 (default 5e-5)")
-    p.add_argument("--eps", type=number("--eps", hi=HUGE), default=FIG17["eps"], help="forcing ε > 0 (default 1e-4)")
-    p.add_argument("--beta", type=number("--beta", hi=HUGE), default=FIG17["beta"], help="half-backlash β > 0 (default 6e-4)")
-    p.add_argument("--kappa", type=number("--kappa", hi=HUGE), default=None,
-                   help="contact stiffness κ > δ²/8: the PWL model; omit for the impacting model")
-    p.add_argument("--r", type=number("--r", 0, hi=1), default=None,
-                   help="restitution in (0, 1] (impacting model only; default 1)")
-    p.add_argument("--period", type=whole("--period", 1, M_MAX_MAX), default=None,
-                   help=f"period N of the starting orbit, 1..{M_MAX_MAX} (with --state)")
-    p.add_argument("--state", type=number("--state", -HUGE, strict=False, hi=HUGE), nargs=2, default=None,
-                   metavar=("Y", "V"), help="strobe state (y, y') at t0 on the starting orbit")
-    p.add_argument("--t0", type=number("--t0", -T0_MAX, strict=False, hi=T0_MAX, why=T0_WHY), default=0.0,
-                   help="the strobe time of --state, in [-1e7, 1e7] (default 0)")
+    model_options(p)
+    restitution_option(p)
+    strobe_start_options(p, required=False)  # or --seed-orbit
     p.add_argument("--seed-orbit", metavar="ORBIT", default=None,
                    help="start on a family orbit instead of --state: 'P(1,1,0) out', 'P(2,1,1) in'")
     p.add_argument("--param", choices=PARAMETERS, required=True, help="the parameter to continue in")
@@ -75,13 +64,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--param2", choices=PARAMETERS, default=None, help="the second parameter of --curve")
     p.add_argument("--to2", type=number("--to2", hi=HUGE), default=None, help="the target of --param2")
     p.add_argument("--progress", action="store_true", help="a progress bar on stderr")
-    p.add_argument("--certify", action="store_true",
-                   help="prove every branch point (unique root, admissibility, stability) and every event (an "
-                        "enclosure of the parameter there) with ball arithmetic (python-flint; docs/json.md)")
+    certify_options(p, "every branch point and every event", "a unique root in a box, admissibility, stability; "
+                    "at an event an enclosure of the parameter")
     p.add_argument("--certify-every", type=whole("--certify-every", 1, 100_000), default=1, metavar="K",
                    help="with --certify: prove every K-th branch point only (and the last; events always)")
-    p.add_argument("--certify-prec", type=whole("--certify-prec", 53, 4096), default=128,
-                   help="working precision of --certify in bits (53..4096, default 128)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
     p.set_defaults(func=run)
     return p

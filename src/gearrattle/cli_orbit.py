@@ -6,7 +6,6 @@ import argparse
 import math
 
 from .errors import GearRattleError
-from .params import FIG17
 
 _DESCRIPTION = """\
 Refine a strobe state (y, y') at time t0 into the exact periodic orbit of period N
@@ -24,32 +23,17 @@ A state on the attractor comes from `gearrattle simulate --settle --json` (its
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    from .cli_args import HUGE, number, whole
-    from .simulation import M_MAX_MAX, T0_MAX, T0_WHY
+    from .cli_args import certify_options, model_options, restitution_option, strobe_start_options, whole
 
     p = subparsers.add_parser("orbit", help="the exact orbit of any type through a strobe state",
                               description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--delta", type=number("--delta", hi=HUGE), default=FIG17["delta"], help="damping δ > 0 (default 5e-5)")
-    p.add_argument("--eps", type=number("--eps", hi=HUGE), default=FIG17["eps"], help="forcing ε > 0 (default 1e-4)")
-    p.add_argument("--beta", type=number("--beta", hi=HUGE), default=FIG17["beta"], help="half-backlash β > 0 (default 6e-4)")
-    p.add_argument("--kappa", type=number("--kappa", hi=HUGE), default=None,
-                   help="contact stiffness κ > δ²/8: the PWL model; omit for the impacting model")
-    p.add_argument("--r", type=number("--r", 0, hi=1), default=None,
-                   help="restitution in (0, 1] (impacting model only; default 1)")
-    p.add_argument("--period", type=whole("--period", 1, M_MAX_MAX), required=True,
-                   help=f"period N of the orbit in forcing periods, 1..{M_MAX_MAX}")
-    p.add_argument("--state", type=number("--state", -HUGE, strict=False, hi=HUGE), nargs=2, required=True,
-                   metavar=("Y", "V"), help="the strobe state (y, y') at t0 (impacting model: |y| ≤ β)")
-    p.add_argument("--t0", type=number("--t0", -T0_MAX, strict=False, hi=T0_MAX, why=T0_WHY), default=0.0,
-                   help="the strobe time of --state, in [-1e7, 1e7] (default 0)")
+    model_options(p)
+    restitution_option(p)
+    strobe_start_options(p, required=True)
     p.add_argument("--digits", type=whole("--digits", 15, 1000), default=30,
                    help="digits of the exact solve, 15..1000 (default 30); in --json, N > 17 writes the "
                         "unknowns as decimal strings")
-    p.add_argument("--certify", action="store_true",
-                   help="prove the orbit with ball arithmetic (python-flint): a unique root in a box, every leg in "
-                        "its regime, the multipliers' moduli; adds a certificate (docs/json.md)")
-    p.add_argument("--certify-prec", type=whole("--certify-prec", 53, 4096), default=128,
-                   help="working precision of --certify in bits (53..4096, default 128)")
+    certify_options(p, "the orbit")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
     p.set_defaults(func=run)
     return p
