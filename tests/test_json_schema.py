@@ -19,7 +19,7 @@ CASES = {
                ["orbits", "--m-max", "1", "--kappa", "1e8", "--certify"]],  # certificates (certify.py)
     "locate": [["locate", "--m", "1", "--event", "fold", "--delta", "5e-5", "--beta", "6e-4"],
                ["locate", "--m", "1", "--event", "graze", "--delta", "2e-3", "--eps", "5e-3", "--certify"]],
-    "loci": [["loci", "--m", "1"]],
+    "loci": [["loci", "--m", "1"], ["loci", "--m", "1", "--family", "P11", "--codim2"]],
     "check": [["check", "--m", "1", "--deltas", "4e-3", "2e-3", "1e-3", "--digits", "20"]],
     "design": [DESIGN + ["--m-max", "1"]],
     "compare": [["compare", "--m", "1", "--family", "P11"], ["compare", "--m", "1"]],

@@ -258,10 +258,15 @@ def cmd_loci(a):
             bar.update(1)
         lines = loci(a.family, a.m, a.beta, kappa=a.kappa, exact=a.exact, events=events,
                      progress=progress if a.exact else None)
+    codim2 = None
+    if getattr(a, "codim2", False):  # the points where two of these curves meet (codim2.py)
+        from .codim2 import codim2_points
+        codim2 = [pt.as_json(a.digits) for pt in codim2_points(a.family, a.m, a.beta, kappa=a.kappa, digits=a.digits)]
     model = "impact" if a.kappa is None else "pwl"
     if a.json:
+        extra = {} if codim2 is None else {"codim2": codim2}
         _json_out(_envelope("loci", {"delta": None, "eps": None, "beta": a.beta, "kappa": a.kappa},
-                            family=a.family, period=a.m, plane="(eps, 4*pi*delta - eps)", lines=lines))
+                            family=a.family, period=a.m, plane="(eps, 4*pi*delta - eps)", lines=lines, **extra))
         return 0
     if a.csv:
         print("family,m,model,beta,kappa,event,phase,method,delta,eps,y_4pidelta_minus_eps")
@@ -288,6 +293,9 @@ def cmd_loci(a):
                   + (f"; {ln['continued']} solved by continuing from the previous point" if ln.get("continued") else ""))
         elif "note" in ln:
             print(f"{'':24s}note: {ln['note']}")
+    if codim2 is not None:
+        from .codim2 import codim2_text
+        print(codim2_text(codim2))
     return 0
 
 
@@ -525,6 +533,13 @@ def build_parser():
     p.add_argument("--kappa", type=_param("--kappa"), default=None)
     p.add_argument("--exact", action="store_true",
                    help="also solve the exact conditions along each line (verified points only)")
+    p.add_argument("--codim2", action="store_true",
+                   help="also locate the codimension-two points where two lines meet (a period-doubling or fold "
+                        "line ending on a grazing line; the organising point near (ε, 4πδ − ε) = (0, 16β/m²) of "
+                        "section 7.1.3), exact to --digits, with the curves that meet there and the orbit there "
+                        "(a text section; 'codim2' in --json; not in --csv)")
+    p.add_argument("--digits", type=_whole("--digits", 20, 200), default=30,
+                   help="digits of the --codim2 points, 20..200 (default 30)")
     p.add_argument("--progress", action="store_true", help="a progress bar on stderr even when it is not a terminal")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")

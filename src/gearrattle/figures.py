@@ -188,10 +188,11 @@ def _coincide(lines, rtol=1e-3):
     return same
 
 
-def draw_diagram(data, stable, title, beta=FIG17["beta"]):
+def draw_diagram(data, stable, title, beta=FIG17["beta"], codim2=None):
     """Two panels of one diagram: (a) linear ε as in the paper, with an inset framing the
     higher periods, whose lines crowd the origin; (b) log ε, where the cyclic folds
-    (ε ~ δ², on the vertical axis of (a)) are seen. Returns the figure."""
+    (ε ~ δ², on the vertical axis of (a)) are seen. ``codim2``: {m: [point JSON]}
+    (:mod:`gearrattle.codim2`), marked with one star style. Returns the figure."""
     plt = _mpl()
     from matplotlib.lines import Line2D
 
@@ -254,8 +255,18 @@ def draw_diagram(data, stable, title, beta=FIG17["beta"]):
         lg.annotate(f"fold m = {m}", xy=(x[k], y[k]), xytext=(6 if right else -6, 0), textcoords="offset points",
                     ha="left" if right else "right", va="center", fontsize=8, color="tab:blue", zorder=5,
                     bbox=dict(fc="white", ec="none", alpha=0.85, pad=0.8))
+    marked = False
+    for m, pts in (codim2 or {}).items():
+        for q in pts:
+            if q.get("orbit") is None:
+                continue
+            for ax in (lin, lg):
+                ax.plot([q["x"]], [q["y"]], marker="*", ms=11, mfc="gold", mec="k", mew=0.7, ls="none", zorder=6)
+            marked = True
     handles, _ = lin.get_legend_handles_labels()
-    extra = [Line2D([], [], marker="o", ls="none", mfc="none", color="0.3", label="exact root (mpmath), orbit verified"),
+    extra = [Line2D([], [], marker="*", ms=11, mfc="gold", mec="k", ls="none",
+                    label="codimension two: lines meet (exact)")] if marked else []
+    extra += [Line2D([], [], marker="o", ls="none", mfc="none", color="0.3", label="exact root (mpmath), orbit verified"),
              Line2D([], [], ls="-.", color="0.5", label="path of the caption: 4πδ − ε fixed, ε increasing")]
     if no_orbit:
         extra.append(Line2D([], [], ls=":", color="0.4", alpha=0.6,
@@ -270,7 +281,14 @@ def _diagram(name, family, ms, label):
     def draw(out, beta=FIG17["beta"], progress=None):
         data = loci_data(family, ms, beta, progress=progress)
         stable = {m: branch_stability(family, m, beta) for m in ms}
-        fig = draw_diagram(data, stable, f"Fig. {name[3:]}: {label}, β = {beta:g}", beta)
+        codim2 = {}
+        for m in ms:  # the points where the lines meet (codim2.py); a failure leaves the figure unmarked
+            try:
+                from .codim2 import codim2_points
+                codim2[m] = [q.as_json() for q in codim2_points(family, m, beta)]
+            except Exception:  # noqa: BLE001 — markers are a decoration of the figure
+                codim2[m] = []
+        fig = draw_diagram(data, stable, f"Fig. {name[3:]}: {label}, β = {beta:g}", beta, codim2=codim2)
         _save(fig, Path(out) / name)
         _mpl().close(fig)
         return dict(loci=data, stable=stable, family=family, ms=tuple(ms), beta=beta)

@@ -106,6 +106,17 @@ REFUSED = {"type": str, "phase": OneOf("in", "out"), "model": OneOf("impact", "p
 
 LINE = {"event": str, "phase": str, "method?": str, "*": object}
 
+#: loci --codim2 (codim2.py): a point where bifurcation curves meet, with the curves, (δ, ε)
+#: exact, the residuals of the conditions solved there and the orbit there (its multipliers
+#: the limit along the curve: at a grazing impact the saltation is singular).
+CODIM2_CURVE = {"kind": OneOf("fold", "period-doubling", "grazing"), "phase": OneOf("in", "out", "both")}
+CODIM2 = {"curves": [CODIM2_CURVE], "kinds": [str], "delta": NUMBER, "eps": NUMBER, "x": NUMBER, "y": NUMBER,
+          "exact": {"delta": str, "eps": str}, "residuals": {"*": NUMBER}, "limit": bool, "method": str,
+          "orbit": Null(ORBIT),
+          "located?": [{"curves": [CODIM2_CURVE], "method": str, "residuals": {"*": NUMBER}}],
+          "asymptotic?": {"delta": NUMBER, "eps": NUMBER},
+          "organising?": {"limit": [NUMBER], "distance": [NUMBER]}, "note?": str}
+
 #: The command's own fields, after the envelope.
 COMMANDS = {
     "silent": {"silent": SILENT},
@@ -114,7 +125,7 @@ COMMANDS = {
                "free": OneOf("delta", "eps", "beta"), "value": NUMBER, "exact": str, "digits": int,
                "asymptotic": Null(NUMBER), "in_regime": bool, "verified": bool, "check": str,
                "reason?": Null(str), "orbit": ORBIT, "certificate?": CERTIFICATE, "*": object},
-    "loci": {"family": str, "period": int, "plane": str, "lines": [LINE]},
+    "loci": {"family": str, "period": int, "plane": str, "lines": [LINE], "codim2?": [CODIM2]},
     "check": {"family": str, "type": str, "phase": str, "scaling": dict, "deltas": [NUMBER], "digits": int,
               "rows": [dict], "exact": [dict]},
     # design: the physical inputs under their own key (e.g. "physical"), (δ, ε, β, κ) under params.
