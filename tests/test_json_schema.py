@@ -24,6 +24,11 @@ CASES = {
     "design": [DESIGN + ["--m-max", "1"]],
     "compare": [["compare", "--m", "1", "--family", "P11"], ["compare", "--m", "1"]],
     "errata": [["errata"]],
+    # A store in the test's own temporary folder (TMP is replaced by it; the default would
+    # land in the working folder, and a store left by another version would be refused).
+    "basins": [["basins", "--delta", "1e-2", "--eps", "2e-2", "--beta", "0.12", "--grid", "3", "3",
+                "--y-range", "-0.12", "0.12", "--v-range", "-0.2", "0.2", "--periods", "1000", "--m-max", "6",
+                "--quiet", "--store", "TMP/basins.zarr"]],
     "simulate": [["simulate", "--periods", "20"], ["simulate", "--periods", "5", "--kappa", "inf"]],
     "orbit": [["orbit", "--period", "1", "--state", "5.164e-4", "1.9e-8"],  # P(1,1,0) out-of-phase
               ["orbit", "--period", "1", "--state", "5.164e-4", "1.9e-8", "--certify"]],
@@ -52,8 +57,8 @@ def test_every_json_command_is_covered():
 
 
 @pytest.mark.parametrize("argv", [a for cases in CASES.values() for a in cases], ids=lambda a: " ".join(a[:3]))
-def test_command_follows_the_schema(capsys, argv):
-    d = run_json(capsys, argv)
+def test_command_follows_the_schema(capsys, tmp_path, argv):
+    d = run_json(capsys, [a.replace("TMP", str(tmp_path)) for a in argv])
     if argv[0] == "design" and "command" not in d:
         pytest.xfail("design is not yet on the common envelope (cli._envelope)")
     assert d["command"] == argv[0]

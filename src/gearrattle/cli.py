@@ -587,7 +587,7 @@ def build_parser():
     p.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
     p.set_defaults(func=cmd_errata)
 
-    for extra in ("cli_simulate", "cli_figures", "cli_design", "cli_orbit", "cli_continue"):
+    for extra in ("cli_simulate", "cli_figures", "cli_design", "cli_orbit", "cli_continue", "cli_basins"):
         try:
             mod = __import__(f"gearrattle.{extra}", fromlist=["add_parser"])
         except ImportError:

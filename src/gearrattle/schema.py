@@ -148,6 +148,11 @@ COMMANDS = {
                             "codim2": [{"kind": str, "curves": [str], "exact": {"*": str}, "orbit": ORBIT,
                                         "*": NUMBER}],
                             "end": str}},
+    # basins (census.py): fractions per label, their 95 % Wilson intervals, one attractor per label.
+    "basins": {"grid": [int], "fractions": {"*": NUMBER}, "intervals": {"*": [NUMBER]},
+               "attractors": [{"label": str, "type": str, "orbit": Null(ORBIT), "lyapunov?": NUMBER,
+                               "lyapunov_se?": NUMBER}],
+               "undecided": int, "store": str, "plot?": str},
     "simulate": {"attractor": str, "attractor_reason": str, "status": str,
                  "final": {"t": NUMBER, "y": NUMBER, "dy": NUMBER},
                  "events_total": int, "event_counts": {"*": int}, "classification": dict,

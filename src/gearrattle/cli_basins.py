@@ -1,0 +1,171 @@
+"""``gearrattle basins``: which attractor each start of a (y, y') grid settles on (census.py)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from .errors import GearRattleError
+
+_DESCRIPTION = """\
+Basins of attraction of eq. (14) at phase t0: every start of an NY x NV grid over
+--y-range x --v-range (end to end) is simulated by the batch back end and labelled:
+silent, a periodic orbit (refined exactly by the engine of `gearrattle orbit`, once
+per distinct attractor, with its type and multipliers; a start is labelled early
+once it enters the orbit's contraction neighbourhood, see census.py), chaotic /
+non-periodic (largest Lyapunov exponent from flow Jacobians and saltation matrices
+of one representative trajectory), or undecided (budget --periods used up).
+A start on a wall moving outward impacts at once (y' -> -r y'). Fractions come with
+95% Wilson intervals.
+
+Chunks of grid rows go through one executor: in-process (default), --workers N local
+processes, or Dask (--scheduler tcp://HOST:PORT, or --scheduler local for a local
+cluster of --workers workers). Each chunk is written as it completes into a zarr
+store (xarray: coordinates y, v; attributes: parameters, version); running the same
+command again skips every chunk already written (a killed sweep loses nothing)."""
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser("basins", help="basins of attraction on a (y, y') grid: labels, attractors, fractions",
+                              description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
+    model_args(p)
+    from .cli_args import number, whole
+    p.add_argument("--grid", type=whole("--grid", 1, 4001), nargs=2, required=True, metavar=("NY", "NV"),
+                   help="grid points in y and y' (1..4001 each)")
+    p.add_argument("--y-range", type=number("--y-range", -1e100, strict=False, hi=1e100), nargs=2, required=True,
+                   metavar=("A", "B"), help="y from A to B (impacting model: within [-β, β])")
+    p.add_argument("--v-range", type=number("--v-range", -1e100, strict=False, hi=1e100), nargs=2, required=True,
+                   metavar=("C", "D"), help="y' from C to D")
+    sweep_args(p)
+    p.add_argument("--plot", metavar="FILE", default=None, help="write the basin map (one colour per attractor)")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
+    p.set_defaults(func=run)
+    return p
+
+
+def model_args(p):
+    from .cli_args import HUGE, number
+    from .params import FIG17
+    from .simulation import T0_MAX, T0_WHY
+    p.add_argument("--delta", type=number("--delta", hi=HUGE), required=True, help="damping δ > 0")
+    p.add_argument("--eps", type=number("--eps", hi=HUGE), required=True, help="forcing ε > 0")
+    p.add_argument("--beta", type=number("--beta", hi=HUGE), default=FIG17["beta"], help="half backlash β > 0")
+    p.add_argument("--kappa", type=number("--kappa", hi=HUGE, inf_ok=True), default=math.inf,
+                   help="contact stiffness κ > δ²/8: the PWL model; 'inf' (default) the impacting model")
+    p.add_argument("--r", type=number("--r", 0, hi=1), default=None,
+                   help="restitution in (0, 1] (impacting model only; default 1)")
+    p.add_argument("--t0", type=number("--t0", -T0_MAX, strict=False, hi=T0_MAX, why=T0_WHY), default=0.0,
+                   help="forcing phase of the starts and the strobe (default 0)")
+
+
+def sweep_args(p):
+    from .cli_args import number, whole
+    from .simulation import PERIODS_MAX
+    p.add_argument("--periods", type=number("--periods", 0, hi=PERIODS_MAX), default=None,
+                   help="budget of forcing periods per start, in (0, 1e7] (default 10 damping times, 20/δ)")
+    p.add_argument("--m-max", type=whole("--m-max", 1, 200), default=24, help="largest period tried, 1..200 (default 24)")
+    p.add_argument("--store", metavar="PATH", default=None,
+                   help="zarr store (default: gearrattle-<command>-<hash>.zarr here, named by the sweep's definition)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--workers", type=whole("--workers", 1, 1024), default=1,
+                   help="local processes (1..1024; default 1: in-process); with --scheduler local, Dask workers")
+    g.add_argument("--scheduler", metavar="ADDR", default=None,
+                   help="Dask scheduler address tcp://HOST:PORT, or 'local' for a local cluster")
+    p.add_argument("--local-workers", type=whole("--local-workers", 1, 1024), default=2,
+                   help="workers of the --scheduler local cluster (1..1024, default 2)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+
+
+def params_of(a):
+    from .cli_args import fmt
+    from .params import Params
+    kappa = None if math.isinf(a.kappa) else a.kappa
+    p = Params(a.delta, a.eps, a.beta, kappa)
+    if a.r is not None and kappa is not None:
+        raise GearRattleError(f"--r (restitution) applies to the impacting model only (--kappa inf); the PWL "
+                              f"contact model (κ = {fmt(kappa)}) has none")
+    if a.scheduler and a.scheduler != "local" and not a.scheduler.startswith(("tcp://", "tls://", "inproc://")):
+        raise GearRattleError(f"--scheduler must be tcp://HOST:PORT or 'local' (got {a.scheduler!r})")
+    return p, 1.0 if a.r is None else a.r
+
+
+def executor_kw(a):
+    if a.scheduler == "local":
+        return dict(workers=a.local_workers, scheduler="local")
+    return dict(workers=a.workers, scheduler=a.scheduler)
+
+
+def attractor_json(name, att):
+    out = {"label": name, "type": att["type"], "orbit": att.get("orbit")}
+    if att.get("lyapunov") is not None:
+        out["lyapunov"] = att["lyapunov"]
+        out["lyapunov_se"] = att.get("lyapunov_se")
+    return out
+
+
+def run(a) -> int:
+    from .census import basins
+    from .cli import _envelope, _json_out
+    from .cli_simulate import _check_destination
+    p, r = params_of(a)
+    if a.plot:
+        _check_destination(a.plot)
+    res = basins(p, a.grid, a.y_range, a.v_range, t0=a.t0, r=r, store=a.store, periods=a.periods,
+                 m_max=a.m_max, progress=not a.quiet, **executor_kw(a))
+    if a.plot:
+        plot(a.plot, res, p)
+    head = {**p.as_dict(), **({"r": r} if a.r is not None else {})}
+    if a.json:
+        _json_out(_envelope("basins", head, warnings=p.regime_warnings(), grid=list(a.grid),
+                            fractions=res["fractions"], intervals=res["intervals"],
+                            attractors=[attractor_json(n, at) for n, at in zip(res["names"], res["attractors"])],
+                            undecided=res["undecided"], store=res["store"],
+                            **({"plot": a.plot} if a.plot else {})))
+        return 0
+    n = a.grid[0] * a.grid[1]
+    print(f"basins: {a.grid[0]} x {a.grid[1]} starts at t0 = {a.t0:g} ({p.model} model); store {res['store']}")
+    for name, at, c in zip(res["names"], res["attractors"], res["counts"]):
+        lo, hi = res["intervals"][name]
+        extra = ""
+        if at.get("orbit"):
+            mult = at["orbit"]["multipliers"]
+            extra = f"  |λ| = {max(math.hypot(*z) for z in mult):.6g}"
+        elif at.get("lyapunov") is not None:
+            extra = f"  λ_max = {at['lyapunov']:.3g} ± {at['lyapunov_se']:.2g} per period"
+        print(f"  {name:14s} {c / n:7.2%}  [{lo:.2%}, {hi:.2%}]{extra}")
+    print(f"  undecided      {res['undecided']} start(s)")
+    if a.plot:
+        print(f"figure: {a.plot}")
+    sys.stdout.flush()
+    return 0
+
+
+def plot(path, res, p):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    lab = res["labels"]
+    k = len(res["names"])
+    colours = list(plt.get_cmap("tab20").colors)[:max(k, 1)]
+    cmap = ListedColormap(["#bbbbbb"] + colours)
+    fig, ax = plt.subplots(figsize=(6.4, 5.2))
+    ax.pcolormesh(lab["v"].values, lab["y"].values / p.beta, lab.values + 1, cmap=cmap, vmin=-0.5,
+                  vmax=len(colours) + 0.5, shading="nearest")
+    handles = [Patch(color=colours[i % len(colours)], label=f"{n} ({res['fractions'][n]:.1%})")
+               for i, n in enumerate(res["names"])]
+    if res["undecided"]:
+        handles.append(Patch(color="#bbbbbb", label=f"undecided ({res['undecided'] / lab.size:.1%})"))
+    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1))
+    ax.set_xlabel("y' at t0")
+    ax.set_ylabel("y / β at t0")
+    ax.set_title(f"basins, δ={p.delta:g} ε={p.eps:g} β={p.beta:g} ({p.model})", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    del np
