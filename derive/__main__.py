@@ -22,7 +22,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from . import emit
+# sympy's cache (1000 entries by default) is read when sympy is first imported: the
+# series arithmetic of derive/series.py re-expands the same coefficients far more often
+# than that; a larger cache saves over 10% of the CPU time. The output does not depend on it.
+os.environ.setdefault("SYMPY_CACHE_SIZE", "50000")
+
+from . import emit  # noqa: E402  (imports sympy)
 
 FAMILIES = ("model", "p10_impact", "p10_pwl", "p11_impact", "p11_pwl")
 #: Measured seconds per family (build + rendering) on the 2-core machine: only the

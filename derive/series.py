@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Callable, Iterable, Mapping, Sequence
 
 import sympy as sp
@@ -42,10 +43,11 @@ class Series:
 
     __slots__ = ("val", "coeffs", "prec")
 
-    def __init__(self, coeffs: Sequence[sp.Expr], val: int = 0, prec: float = INF):
-        coeffs = [_clean(sp.sympify(c)) for c in coeffs]
+    def __init__(self, coeffs: Sequence[sp.Expr], val: int = 0, prec: float = INF, _clean_: bool = True):
+        # _clean_=False: the coefficients come from a Series, so they are clean already.
         if prec != INF:
-            coeffs = coeffs[: max(0, int(prec) - val)]
+            coeffs = coeffs[: max(0, int(prec) - val)]  # cut first: cleaning is per coefficient
+        coeffs = [_clean(sp.sympify(c)) for c in coeffs] if _clean_ else list(coeffs)
         # Strip leading zeros so that ``val`` is the true valuation (needed by 1/s).
         while coeffs and coeffs[0] == 0:
             coeffs.pop(0)
@@ -75,16 +77,28 @@ class Series:
         return self.coeffs[i] if 0 <= i < len(self.coeffs) else sp.Integer(0)
 
     def truncate(self, prec: float) -> "Series":
-        return Series(self.coeffs, self.val, min(self.prec, prec))
+        return Series(self.coeffs, self.val, min(self.prec, prec), _clean_=False)
 
     # -- arithmetic ---------------------------------------------------------
     def __add__(self, other: "Series") -> "Series":
+        return self.add(other)
+
+    def add(self, other: "Series", cap: float = INF) -> "Series":
+        """(self + other).truncate(cap), without computing the coefficients at δ^cap and beyond."""
         prec = min(self.prec, other.prec)
         lo = min(self.val if self.coeffs else other.val, other.val if other.coeffs else self.val)
         hi = max(self.val + len(self.coeffs), other.val + len(other.coeffs))
         if prec != INF:
             hi = min(hi, int(prec))
-        return Series([self.coeff_safe(k) + other.coeff_safe(k) for k in range(lo, hi)], lo, prec)
+        full = hi
+        if cap != INF:
+            hi = min(hi, int(cap))
+        out = [self.coeff_safe(k) + other.coeff_safe(k) for k in range(lo, hi)]
+        if prec == INF and hi < full and not (out and out[-1] != 0):
+            # As in mul: an exact sum drops its trailing zeros before the cut.
+            out += [self.coeff_safe(k) + other.coeff_safe(k) for k in range(max(lo, hi), full)]
+        res = Series(out, lo, prec)
+        return res if cap == INF else res.truncate(cap)
 
     def coeff_safe(self, k: int) -> sp.Expr:
         i = k - self.val
@@ -97,32 +111,50 @@ class Series:
         return self + (-other)
 
     def __mul__(self, other: "Series") -> "Series":
+        return self.mul(other)
+
+    def mul(self, other: "Series", cap: float = INF) -> "Series":
+        """(self · other).truncate(cap), without computing the coefficients at δ^cap and beyond."""
         if self.is_zero() or other.is_zero():
             # 0·O(δ^p) is O(δ^(p + val of the other)): keep the precision honest.
-            return Series([], 0, min(self.val + other.prec, other.val + self.prec))
+            return Series([], 0, min(self.val + other.prec, other.val + self.prec, cap))
         val = self.val + other.val
         prec = min(self.val + other.prec, other.val + self.prec)
         n = len(self.coeffs) + len(other.coeffs) - 1
         if prec != INF:
             n = min(n, int(prec) - val)
+        full = n
+        if cap != INF:
+            n = min(n, int(cap) - val)
+        out = self._mul_coeffs(other, 0, n)
+        if prec == INF and n < full and not (out and out[-1] != 0):
+            # An exact product drops its trailing zeros before the cut: whether a zero at
+            # the cut is trailing depends on the coefficients beyond it.
+            out += self._mul_coeffs(other, max(n, 0), full)
+        res = Series(out, val, prec)
+        return res if cap == INF else res.truncate(cap)
+
+    def _mul_coeffs(self, other: "Series", start: int, stop: int) -> list:
         out = []
-        for k in range(max(n, 0)):
+        for k in range(max(start, 0), max(stop, 0)):
             acc = sp.Integer(0)
             for i in range(max(0, k - len(other.coeffs) + 1), min(k + 1, len(self.coeffs))):
                 acc += self.coeffs[i] * other.coeffs[k - i]
             out.append(acc)
-        return Series(out, val, prec)
+        return out
 
     def shift(self, k: int) -> "Series":
         """δᵏ · self."""
-        return Series(self.coeffs, self.val + k, self.prec + k)
+        return Series(self.coeffs, self.val + k, self.prec + k, _clean_=False)
 
     def _unit(self, cap: float) -> tuple[sp.Expr, "Series"]:
         """Write self = c₀ δ^val (1 + u) and return (c₀, u) with val(u) ≥ 1."""
         if self.is_zero():
             raise PrecisionError("series is zero to the known order; cannot divide or take roots")
         c0 = self.coeffs[0]
-        u = Series([c / c0 for c in self.coeffs[1:]], 1, min(self.prec - self.val, cap))
+        uprec = min(self.prec - self.val, cap)
+        rest = self.coeffs[1:] if uprec == INF else self.coeffs[1:max(1, int(uprec))]
+        u = Series([c / c0 for c in rest], 1, uprec)
         return c0, u
 
     def pow(self, p: sp.Rational, cap: float) -> "Series":
@@ -131,7 +163,7 @@ class Series:
         if p.is_Integer and p >= 0:
             out = Series.const(1)
             for _ in range(int(p)):
-                out = (out * self).truncate(cap)
+                out = out.mul(self, cap)
             return out
         if (self.val * p).q != 1:
             raise ValueError(f"δ^{self.val} to the power {p} is not a Laurent series")
@@ -143,7 +175,7 @@ class Series:
         acc = Series.const(1).truncate(n)
         term = Series.const(1)
         for j in range(1, n):
-            term = (term * u).truncate(n)
+            term = term.mul(u, n)
             acc = acc + Series([c * sp.binomial(p, j) for c in term.coeffs], term.val, term.prec)
         lead = sp.powsimp(sp.Pow(c0, p), force=False)
         scaled = Series([lead * c for c in acc.coeffs], acc.val, acc.prec)
@@ -154,7 +186,7 @@ class Series:
             raise ValueError("exp/sin/cos of a series with a pole in δ")
         a0 = self.coeff(0)
         rest = Series(self.coeffs[1:] if self.val == 0 else self.coeffs,
-                      1 if self.val == 0 else self.val, self.prec)
+                      1 if self.val == 0 else self.val, self.prec, _clean_=False)
         return a0, rest
 
     def _taylor(self, derivs: Callable[[int], sp.Expr], cap: float) -> "Series":
@@ -166,7 +198,7 @@ class Series:
         acc = Series.const(derivs(0)).truncate(n)
         term = Series.const(1)
         for j in range(1, n):
-            term = (term * self).truncate(n)
+            term = term.mul(self, n)
             if term.is_zero():
                 break
             acc = acc + Series([c * derivs(j) / sp.factorial(j) for c in term.coeffs], term.val, term.prec)
@@ -218,14 +250,14 @@ def expand(expr: sp.Expr, env: Mapping[sp.Symbol, Series], cap: int) -> Series:
         elif e.is_Add:
             out = walk(e.args[0])
             for a in e.args[1:]:
-                out = (out + walk(a)).truncate(cap)
+                out = out.add(walk(a), cap)
         elif e.is_Mul:
             # Multiply the low-valuation factors last: a δ⁻¹ factor needs its partner
             # to carry one more order, which the cap-truncated partner still has.
             parts = sorted((walk(a) for a in e.args), key=lambda s: -s.val)
             out = parts[0]
             for s in parts[1:]:
-                out = (out * s).truncate(cap)
+                out = out.mul(s, cap)
         elif e.is_Pow:
             base, p = e.args
             if p.free_symbols & set(env):
@@ -305,7 +337,8 @@ def _solve_orders(
                                  f"raise slack to reach order {order}")
         new = []
         for sol in branches:
-            eqs = [_substitute(s.coeff(k), sol) for s in series]
+            frozen = frozenset(sol.items())
+            eqs = [_substitute_memo(s.coeff(k), frozen) for s in series]
             eqs = [e for e in eqs if e != 0]
             want = set(schedule(k)) if schedule else set()
             present = set().union(*(e.free_symbols for e in eqs)) & every
@@ -319,15 +352,33 @@ def _solve_orders(
                     raise ValueError(f"inconsistent at δ^{k}: {bad}")
                 new.append(sol)
                 continue
-            found = _solve_step(eqs, targets)
+            found = _solve_step_memo(tuple(eqs), tuple(targets))
             if not found:
                 raise ValueError(f"no solution at δ^{k} for {targets}: {eqs}")
             for f in found:
-                merged = {s: sp.factor(sp.cancel(v.subs(sol))) for s, v in {**sol, **f}.items()}
+                merged = {s: _factor_cancel(v.subs(sol)) for s, v in {**sol, **f}.items()}
                 new.append(merged)
         branches = choose(new) if choose else new
         k += 1
     return [{s: v for s, v in b.items() if s in unknown} for b in branches]
+
+
+# Pure functions of hashable sympy arguments, memoised: every order re-factors the
+# earlier orders' values, and a retry at a higher working order (solve_orders) meets
+# the same coefficients and equations again.
+@lru_cache(maxsize=None)
+def _factor_cancel(e: sp.Expr) -> sp.Expr:
+    return sp.factor(sp.cancel(e))
+
+
+@lru_cache(maxsize=None)
+def _substitute_memo(c: sp.Expr, sol: frozenset) -> sp.Expr:
+    return _substitute(c, dict(sol))
+
+
+@lru_cache(maxsize=None)
+def _solve_step_memo(eqs: tuple, targets: tuple) -> list[dict]:
+    return _solve_step(list(eqs), list(targets))
 
 
 def _substitute(c: sp.Expr, sol: Mapping[sp.Symbol, sp.Expr]) -> sp.Expr:
