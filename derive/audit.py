@@ -23,10 +23,8 @@ def rows(pt) -> list:
 
 
 def sections_2_to_5(pt):
-    """The remaining equations and sentences of sections 2-5, each derived here."""
     """Rows for the remaining numbered equations and sentences of sections 2-5, each
     derived here from eq. (14) (or, for section 2, from (4)-(6)) and set against the print."""
-    from .errata import compare, order_claim
     rows = []
     Y0, Y1, Y2, E1, E2, Bv = P.Y0, P.Y1, P.Y2, P.E1, P.E2, P.Bv
     Th = sp.Symbol("Theta", real=True)

@@ -318,7 +318,6 @@ def errata(Mono, Phi1, Phi2):
 
 def _audit_rows(pt):
     """(150), the stability sentence of 7.2.2 and the permanent-contact part of Fig. 17's caption."""
-    from .errata import order_claim
     legs = ITINERARY.legs
     printed = sp.Matrix([phi, phi + sigma1, psi, psi + sigma2, phi + m])
     derived = sp.Matrix([legs[0].start, legs[1].start, legs[2].start, legs[3].start, ITINERARY.end(3)])

@@ -23,7 +23,6 @@ import json
 import math
 
 import mpmath
-import numpy as np
 import pytest
 
 from gearrattle import engine, families

@@ -69,11 +69,6 @@ class Leg:
     v_out: mpmath.mpf
     turning: list = field(default_factory=list)  # [(t, y)] where y' = 0, in time order
 
-    def as_json(self) -> dict:
-        return {"regime": self.regime, "t_in": float(self.t_in), "t_out": float(self.t_out),
-                "v_in": float(self.v_in), "v_out": float(self.v_out),
-                "turning_points": [{"t": float(t), "y": float(y)} for t, y in self.turning]}
-
 
 @dataclass
 class Admissibility:
@@ -94,12 +89,6 @@ class Admissibility:
     measures: list
     tolerance: mpmath.mpf
     grazing_time: mpmath.mpf | None = None
-
-    def as_json(self) -> dict:
-        margin = float(self.margin) if mpmath.isfinite(self.margin) else None
-        return {"ok": self.ok, "margin": margin, "where": self.where, "reason": self.reason,
-                "message": self.message, "tolerance": float(self.tolerance),
-                "legs": [leg.as_json() for leg in self.legs]}
 
 
 # -- one leg: flow, acceleration, derivative bounds ----------------------------------

@@ -6,7 +6,6 @@ import argparse
 import contextlib
 import json
 import math
-import sys
 
 from .cli_args import number, whole
 

@@ -518,7 +518,7 @@ def _permanent(sgn, t0, g0, gp0, P):
     pgmin = sgn * P[P_POFF] - P[P_PAMP]
     if sgn < 0 or pgmin <= 0:
         return False
-    d, e, b, k = P[P_D], P[P_E], P[P_B], P[P_K]
+    d, b, k = P[P_D], P[P_B], P[P_K]
     # Fixed point of the one-period flow: X(t0+1) − X₀ = (I − Φ(1))(X_p − X₀).
     lvl = sgn * b
     y1, v1 = _contact_state(sgn, t0, 1.0, lvl, 0.0, P)

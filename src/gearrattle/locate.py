@@ -415,7 +415,6 @@ def generic_point(fam, m, event, given, free, q0, seed, *, kappa=None, r=1.0, di
     from types import SimpleNamespace
 
     from . import continuation as C
-    from .itinerary import Event
     from .orbits import from_engine
     events = fam.events(seed)
     # A grazing of a flight on the wall its next contact is on (P(m,1,1) PWL: the −β

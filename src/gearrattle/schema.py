@@ -271,7 +271,6 @@ def _orbits_to_json(v, params):
 def number(x, digits: int | None = None):
     """A JSON value for ``x``: a float, or with ``digits`` > 17 a decimal string of that many digits."""
     if digits is not None and digits > 17:
-        import mpmath
         return fmt(x, digits)
     return float(x)
 
