@@ -95,6 +95,6 @@ def test_processes_and_dask_give_identical_labels(tmp_path, reference):
     pytest.importorskip("distributed")
     pool = _run(tmp_path, "pool.zarr", workers=2)
     np.testing.assert_array_equal(pool["labels"].values, reference["labels"].values)
-    dsk = _run(tmp_path, "dask.zarr", workers=2, scheduler="local", dask_processes=False)
+    dsk = _run(tmp_path, "dask.zarr", workers=2, scheduler="local")
     np.testing.assert_array_equal(dsk["labels"].values, reference["labels"].values)
     assert pool["names"] == dsk["names"] == reference["names"]

@@ -9,7 +9,8 @@ writes it to the store there, so a killed sweep keeps every finished chunk). Bac
   as the batch simulator itself uses);
 * ``scheduler="tcp://HOST:PORT"``: an existing Dask distributed scheduler;
   ``scheduler="local"``: a Dask ``LocalCluster`` of ``workers`` workers (default 2;
-  ``processes=False``, i.e. threads of this process, with ``dask_processes=False``).
+  with ``dask_processes=False`` one worker thread in this process: threads would share
+  mpmath's global precision).
 
 Dask and distributed are imported only when a scheduler is asked for. A progress bar
 (tqdm, on stderr) shows the chunks done and the time left.
@@ -92,8 +93,11 @@ def _run_dask(fn, tasks, on_result, workers, scheduler, processes, bar):
     cluster = None
     try:
         if scheduler == "local":
-            cluster = LocalCluster(n_workers=max(int(workers), 1), threads_per_worker=1, processes=processes,
-                                   dashboard_address=None)
+            # Threads of one process share mpmath's global precision (workdps saves and
+            # restores it), so concurrent threads would corrupt each other's digits: more
+            # than one worker means processes.
+            n = max(int(workers), 1) if processes else 1
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=None)
             client = Client(cluster)
         else:
             try:
