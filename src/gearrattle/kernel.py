@@ -881,6 +881,18 @@ def _float_constants(code):
     return code.replace(co_consts=consts)
 
 
+#: The kernel's global name → the generated flow (generated/model_*.py) bound to it.
+_FLOWS = {
+    "_fp": "freeplay_state",
+    "_cp": "contact_plus_state",
+    "_cm": "contact_minus_state",
+    "_fpj": "freeplay_jacobian",
+    "_cj": "contact_plus_jacobian",
+    "_salt_p": "impact_saltation_plus_r",
+    "_salt_m": "impact_saltation_minus_r",
+}
+
+
 def compile_kernel():
     """Import numba, bind the generated flows and compile the kernel (cached on disk)."""
     with _LOCK:
@@ -912,13 +924,8 @@ def compile_kernel():
                 return jit(types.FunctionType(_float_constants(f.__code__), mg, f.__name__,
                                               f.__defaults__))
 
-            g["_fp"] = gen("freeplay_state")
-            g["_cp"] = gen("contact_plus_state")
-            g["_cm"] = gen("contact_minus_state")
-            g["_fpj"] = gen("freeplay_jacobian")
-            g["_cj"] = gen("contact_plus_jacobian")
-            g["_salt_p"] = gen("impact_saltation_plus_r")
-            g["_salt_m"] = gen("impact_saltation_minus_r")
+            for name, flow in _FLOWS.items():
+                g[name] = gen(flow)
             for name in _CHAIN:
                 g[name] = jit(g[name])
             g["_prange"] = numba.prange
