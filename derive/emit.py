@@ -36,6 +36,7 @@ from typing import Any, Sequence
 import sympy as sp
 from sympy.codegen.rewriting import expm1_opt, log1p_opt, optimize
 from sympy.printing.numpy import NumPyPrinter
+from sympy.printing.precedence import PRECEDENCE
 from sympy.printing.pycode import MpmathPrinter, PythonCodePrinter
 
 from .stable import phi3
@@ -51,6 +52,11 @@ class Function:
     doc: str
     #: Rewrite exp(x) − 1 as expm1 etc.; off for expressions already cancellation-free.
     optimise: bool = True
+    #: Print integer powers x**n (2 ≤ n ≤ 5) as products in the float flavours (math, numpy).
+    #: Why: the compiled kernel (gearrattle.kernel) calls these per root-finding step, and
+    #: there x**n with the float exponent it must keep (kernel._float_constants) is a pow()
+    #: call, ~12 ns each; a product is a few cycles and the same in Python and numba.
+    products: bool = False
     _prepared: Any = field(default=None, repr=False, compare=False)
 
 
@@ -75,16 +81,29 @@ class Module:
         self.declared = dict(itinerary=itinerary, label=label, section=section, **extra)
         return self
 
-    def add(self, name, args, exprs, doc, optimise=True):
+    def add(self, name, args, exprs, doc, optimise=True, products=False):
         if isinstance(exprs, sp.MatrixBase):
             exprs = list(exprs)
         elif not isinstance(exprs, (list, tuple)):
             exprs = [exprs]
-        self.functions.append(Function(name, list(args), [sp.sympify(e) for e in exprs], doc, optimise))
+        self.functions.append(Function(name, list(args), [sp.sympify(e) for e in exprs], doc, optimise,
+                                       products))
         return self
 
 
-class _NumPy(NumPyPrinter):
+class _Products:
+    """Mixin of the float printers: with ``products`` set, x**n (2 ≤ n ≤ 5) as x*x*…*x."""
+
+    products = False
+
+    def _print_Pow(self, e, rational=False):
+        if self.products and e.exp.is_Integer and 2 <= e.exp <= 5:
+            b = self.parenthesize(e.base, PRECEDENCE["Mul"], strict=False)
+            return "(" + "*".join([b] * int(e.exp)) + ")"
+        return super()._print_Pow(e, rational=rational)
+
+
+class _NumPy(_Products, NumPyPrinter):
     def _print_phi3(self, e):
         return f"_special.phi3({self._print(e.args[0])})"
 
@@ -100,7 +119,7 @@ class _Mpmath(MpmathPrinter):
         return f"mpmath.log1p({self._print(e.args[0])})"
 
 
-class _Math(PythonCodePrinter):
+class _Math(_Products, PythonCodePrinter):
     def _print_phi3(self, e):
         return f"_special.phi3_float({self._print(e.args[0])})"
 
@@ -203,6 +222,7 @@ def _prepare(fn: Function):
 
 def _function_code(fn: Function, flavour: str) -> str:
     printer = PRINTERS[flavour](settings={"fully_qualified_modules": True, "standard": "python3"})
+    printer.products = fn.products
     subs, reduced = _prepare(fn)
     args = ", ".join(_arg_name(a) for a in fn.args)
     lines = [f"def {fn.name}({args}):", f'    """{fn.doc}"""']

@@ -118,6 +118,69 @@ def segment_flow(regime: str) -> SegmentFlow:
     return SegmentFlow(regime, Phi, Xp, X)
 
 
+#: The reduced entry of a freeplay leg (:func:`freeplay_leg_split`).
+yr0, vr0 = sp.symbols("yr0 vr0", real=True)
+
+
+@lru_cache(maxsize=None)
+def freeplay_leg_split() -> tuple[list, list]:
+    """The freeplay flow (*) split into what depends on the leg's entry and what on s.
+
+    With exp(−δs) = 1 − δs + δ²s²/2 − δ³s³φ₃(−δs) (derive/stable.py), the flow is a
+    polynomial in the s-atoms s, s³φ₃(−δs), cos 2π(t₀+s), sin 2π(t₀+s). Its coefficients
+    of 1 and s in y are the *reduced entry* (yr0, vr0) = X(t₀) − (the periodic part of
+    X_p at t₀); written in (yr0, vr0), every other coefficient is free of t₀ (asserted):
+
+        y(t₀+s) = yr0 + s(vr0 + s(c₂ + s c₃ φ₃(−δs))) + a cos 2π(t₀+s) + b sin 2π(t₀+s)
+
+    and likewise y'. Returns (entry, state): entry = [yr0, vr0] in (t₀, y₀, v₀, δ, ε);
+    state = [y, y'] in (t₀, s, yr0, vr0, δ, ε), in Horner form in s (why: the kernel's
+    root searches evaluate the flow several times per leg; the entry costs one sin/cos
+    pair once per leg, an evaluation one sin/cos pair, φ₃ and a few products, against
+    two pairs, φ₃ and six powers for freeplay_state). Checked: state(entry) is the flow (*).
+    """
+    from .stable import phi3, rewrite_exponentials
+
+    f = segment_flow("freeplay")
+    Cu, Su, Ph = sp.symbols("Cu Su Ph")  # cos u, sin u, φ₃(−δs) with u = 2π(t₀ + s)
+    u = 2 * pi * (t0 + s)
+
+    def in_atoms(e):
+        e = sp.expand(rewrite_exponentials(e, {delta}))
+        trig = lambda z: isinstance(z, (sp.cos, sp.sin)) and z.args[0].has(s)  # noqa: E731
+        for z in sorted(e.atoms(sp.cos, sp.sin), key=sp.default_sort_key):
+            if trig(z):
+                assert sp.expand(z.args[0] - u) == 0, z
+        e = e.replace(trig, lambda z: Cu if isinstance(z, sp.cos) else Su)
+        e = sp.expand(e.subs(phi3(-delta * s), Ph))
+        assert not e.has(sp.exp), e
+        return sp.Poly(e, s, Cu, Su, Ph)
+
+    polys = [in_atoms(e) for e in f.state]
+    entry = [polys[0].coeff_monomial(1), polys[0].coeff_monomial(s)]
+    sol = sp.solve([entry[0] - yr0, entry[1] - vr0], [y0, v0], dict=True)[0]
+    state = []
+    for poly in polys:
+        coeff = {}
+        for mono in poly.monoms():
+            c = sp.factor(sp.simplify(poly.coeff_monomial(mono).subs(sol)))
+            assert not c.has(t0) and not c.has(y0) and not c.has(v0), (mono, c)
+            coeff[mono] = c
+        # Monomials s^k (k ≤ 2), s³φ₃, cos u, sin u, and nothing else.
+        allowed = {(0, 0, 0, 0), (1, 0, 0, 0), (2, 0, 0, 0), (3, 0, 0, 1), (0, 1, 0, 0), (0, 0, 1, 0)}
+        assert set(coeff) <= allowed, set(coeff)
+        c = lambda *m: coeff.get(m, sp.Integer(0))  # noqa: E731
+        # Horner in s; every level is a non-zero sum, so sympy keeps it nested (no s**k).
+        assert all(c(k, 0, 0, 0) != 0 for k in range(3)), coeff
+        horner = c(0, 0, 0, 0) + s * (c(1, 0, 0, 0) + s * (c(2, 0, 0, 0) + s * (c(3, 0, 0, 1) * phi3(-delta * s))))
+        state.append(horner + c(0, 1, 0, 0) * sp.cos(u) + c(0, 0, 1, 0) * sp.sin(u))
+    back = [sp.expand(rewrite_exponentials(e, {delta})) for e in f.state]
+    for e, b in zip(state, back):
+        assert sp.simplify(sp.expand(e.subs({yr0: entry[0], vr0: entry[1]}), trig=True)
+                           - sp.expand(b, trig=True)) == 0
+    return entry, state
+
+
 def vector_field(regime: str, X: sp.Matrix, time) -> sp.Matrix:
     """f(t, X) of the regime: (y', F(t) − δy' − 2B(y))."""
     y, v = X
@@ -214,7 +277,23 @@ def build():
         state = [cancellation_free(e, {delta}) if regime == "freeplay" else e for e in f.state]
         mod.add(f"{regime}_state", args, state,
                 f"(y, y') at t0 + s on a {regime} leg entered at t0 in (y0, v0); flow (*) of derive/model.py.",
-                optimise=regime != "freeplay")
+                # products: the kernel's contact root search calls these (its freeplay flow
+                # is freeplay_leg_state; freeplay_state keeps its rounding: its cubes and
+                # higher powers would round differently as products, squares do not).
+                optimise=regime != "freeplay", products=regime != "freeplay")
+        if regime == "freeplay":
+            entry, split = freeplay_leg_split()
+            mod.add("freeplay_leg_entry", [t0, y0, v0, delta, eps],
+                    entry + [sp.cos(2 * pi * t0), sp.sin(2 * pi * t0)],
+                    "(yr0, vr0, cos 2πt0, sin 2πt0): the reduced entry of a freeplay leg entered at t0 in "
+                    "(y0, v0), i.e. (y0, v0) less the periodic part of X_p(t0) (see freeplay_leg_state), "
+                    "and the forcing phase it was computed with.", optimise=False, products=True)
+            u = 2 * pi * (t0 + s)
+            mod.add("freeplay_leg_state", [t0, s, yr0, vr0, delta, eps], split + [sp.cos(u), sp.sin(u)],
+                    "(y, y', cos 2π(t0+s), sin 2π(t0+s)) at t0 + s on the freeplay leg of reduced entry "
+                    "(yr0, vr0) = freeplay_leg_entry(t0, y0, v0, …): flow (*) split per leg "
+                    "(derive/model.py freeplay_leg_split); the forcing phase is returned for callers that "
+                    "need F(t0+s) too.", optimise=False, products=True)
         mod.add(f"{regime}_jacobian", [s, delta] + ([] if regime == "freeplay" else [kappa]), f.jacobian,
                 "Flow Jacobian Φ(s) row-major, eq. (45)" if regime == "freeplay"
                 else "Flow Jacobian Φ₂(s) row-major, eq. (47) in real form")

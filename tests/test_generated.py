@@ -7,7 +7,7 @@ equivalence does not (PyDy's test_cse_same_numerical_results is the model).
 evaluated, in all three flavours, at admissible random points (deterministic seed). An argument
 without an entry in ``ARG_RANGES`` fails the test naming the function and the argument, and
 ``test_coverage_does_not_shrink`` fails when fewer functions are generated than were covered
-when the table was written (229: model 19, p10_impact 27, p10_pwl 46, p11_impact 61, p11_pwl 76).
+when the table was written (231: model 21, p10_impact 27, p10_pwl 46, p11_impact 61, p11_pwl 76).
 """
 
 import importlib
@@ -33,8 +33,8 @@ REF_DPS = 40  # the reference: the mpmath flavour at 40 digits, on the exact bin
 CHECK_DPS = 60  # ... which must agree with itself at 60 digits (no float leaking into it)
 
 #: Functions each module had when this table was written; coverage may grow, never shrink.
-COVERED_AT_LEAST = {"model": 19, "p10_impact": 27, "p10_pwl": 46, "p11_impact": 61, "p11_pwl": 76}
-TOTAL_COVERED_AT_LEAST = 229
+COVERED_AT_LEAST = {"model": 21, "p10_impact": 27, "p10_pwl": 46, "p11_impact": 61, "p11_pwl": 76}
+TOTAL_COVERED_AT_LEAST = 231
 
 FOUR_PI = 4 * math.pi
 
@@ -151,6 +151,9 @@ ARG_RANGES = {
     "y0": lambda p: (_side(p) * p.beta * p.rng.uniform(1, 1.01) if p.fname.startswith("contact_")
                      else p.beta * p.rng.uniform(-1, 1)),
     "v0": lambda p: p.rng.choice((-1, 1)) * p.velocity(),
+    # reduced entry of a freeplay leg (freeplay_leg_entry): (y0, v0) less O(ε) periodic parts
+    "yr0": lambda p: p.beta * p.rng.uniform(-1, 1),
+    "vr0": lambda p: p.rng.choice((-1, 1)) * p.velocity(),
     # impact saltation: the velocity arrives towards the wall (v_in > 0 at +β, < 0 at −β)
     "t_in": lambda p: p.rng.uniform(0, 1),
     "v_in": lambda p: _side(p) * p.velocity(),
@@ -296,6 +299,41 @@ def test_flows_match_sympy_evalf():
             got = getattr(F, f"{regime}_state")(*args)
             for g, r in zip(got, ref):
                 assert abs(g - r.real) <= 1e-10 * abs(r) + 1e-18
+
+
+def test_freeplay_leg_split_is_the_freeplay_flow():
+    """freeplay_leg_state(t0, s, freeplay_leg_entry(t0, y0, v0)) = freeplay_state(t0, s, y0, v0):
+    the same function (mpmath, 40 digits: to 1e-32), and in float64 (math and numpy) equal to
+    1e-15 of the size of the flow's terms |y0| + s|v0| + 2πδs² + ε/2π² (for y'; |v0| + 4πδs + ε/π),
+    over δ ∈ [1e-5, 1e-2], 0 < ε < 4πδ, legs of up to two periods (measured: ≤ 9.4e-16 over 1e5
+    points). Both outputs also carry the forcing phase cos/sin 2π(t0 + s), cos/sin 2πt0."""
+    from gearrattle.generated import model_math as Fm, model_mpmath as Fp, model_numpy as Fn
+
+    rng = random.Random(SEED + 11)
+    for i in range(1500):
+        d = 10 ** rng.uniform(-5, -2)
+        e = d * rng.uniform(0.5, 0.9 * FOUR_PI)
+        b = d * rng.uniform(2, 50)
+        t0, s = rng.uniform(0, 2), rng.uniform(0.01, 2)
+        y0, v0 = b * rng.uniform(-1, 1), rng.choice((-1, 1)) * d * rng.uniform(0.5, 100)
+        scale = (abs(y0) + s * abs(v0) + 2 * math.pi * d * s * s + e / (2 * math.pi**2),
+                 abs(v0) + 4 * math.pi * d * s + e / math.pi)
+        for F in (Fm, Fn):
+            full = F.freeplay_state(t0, s, y0, v0, d, e)
+            yr, vr, c0, s0 = F.freeplay_leg_entry(t0, y0, v0, d, e)
+            y, v, c, sn = F.freeplay_leg_state(t0, s, yr, vr, d, e)
+            assert (c0, s0) == (math.cos(2 * math.pi * t0), math.sin(2 * math.pi * t0))
+            assert (c, sn) == (math.cos(2 * math.pi * (t0 + s)), math.sin(2 * math.pi * (t0 + s)))
+            for k, got in enumerate((y, v)):
+                assert abs(float(got) - float(full[k])) <= 1e-15 * scale[k], (F.__name__, k, i)
+        if i % 100 == 0:
+            with mpmath.workdps(40):
+                a = [mpmath.mpf(x) for x in (t0, s, y0, v0, d, e)]
+                full = Fp.freeplay_state(*a)
+                ent = Fp.freeplay_leg_entry(a[0], a[2], a[3], a[4], a[5])
+                split = Fp.freeplay_leg_state(a[0], a[1], ent[0], ent[1], a[4], a[5])
+                for k in range(2):
+                    assert abs(split[k] - full[k]) <= mpmath.mpf(10) ** -32 * scale[k]
 
 
 def test_generated_is_stamped_and_runtime_has_no_sympy():

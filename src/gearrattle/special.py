@@ -48,14 +48,57 @@ def mp_phi3(a):
 
 
 _TAYLOR_F = [float(c) for c in _TAYLOR[::-1]]
+#: The coefficients 1/(k+3)!, lowest first, for phi3_float's variable-length Horner sum.
+_TAYLOR_UP = tuple(float(c) for c in _TAYLOR)
+
+
+def _series_cuts():
+    """(|a| bounds, term counts) for phi3_float: K terms suffice for |a| ≤ bound_K.
+
+    Truncation bound, for |a| < 1/2 and K terms (k = 0 … K−1) kept:
+        |Σ_{k≥K} aᵏ/(k+3)!| ≤ |a|ᴷ/(K+3)! · Σ_j (|a|/(K+4))ʲ ≤ |a|ᴷ/(K+3)! / (1 − 1/(2(K+4))),
+    and φ₃(a) ≥ 1/6 − |a|/24 · Σ_j (|a|/5)ʲ > 7/48 there. bound_K is the largest |a| for which
+    the first is ≤ 2⁻⁵⁶ · 7/48, i.e. the tail is below 1/8 ulp of φ₃ (2⁻⁵³ relative is one ulp
+    at most): the sum differs from the 16-term one only by the rounding of the Horner steps
+    (≤ 1 ulp; 16 terms leave ≤ 0.5¹⁶/19! ≈ 1e-22). A 0.99 factor covers the rounding of
+    the bound itself.
+    """
+    bounds, terms = [], []
+    for K in (3, 4, 5, 6, 8, 11):
+        lim = 2.0**-56 * 7 / 48 * math.factorial(K + 3) * (1 - 1 / (2 * (K + 4)))
+        bounds.append(min(0.99 * lim ** (1 / K), _CUT))
+        terms.append(K)
+    return tuple(bounds), tuple(terms)
+
+
+_SERIES_BOUND, _SERIES_TERMS = _series_cuts()
+# Named scalars, not tuple items: the kernel compiles phi3_float with its integer
+# constants made floats (kernel._float_constants), which a literal tuple index cannot be.
+_BOUND5 = _SERIES_BOUND[_SERIES_TERMS.index(5)]
+_C0, _C1, _C2, _C3, _C4 = _TAYLOR_UP[:5]
 
 
 def phi3_float(a: float) -> float:
-    """φ₃ for a Python float, without numpy's per-call overhead (simulator inner loop)."""
-    if abs(a) < _CUT:
+    """φ₃ for a Python float, without numpy's per-call overhead (simulator inner loop).
+
+    For |a| < 1/2 the Taylor sum, with as few terms as |a| allows (:func:`_series_cuts`:
+    tail below 1/8 ulp; 5 terms at |a| ≤ 2.3e-3, which covers the freeplay legs of
+    δ ≲ 1e-4): the compiled kernel evaluates φ₃(−δs) once per flow evaluation, and each
+    term is a dependent multiply-add.
+    """
+    x = abs(a)
+    if x <= _BOUND5:
+        # The common case written out (5 terms): no loop, no data-dependent branch.
+        return _C0 + a * (_C1 + a * (_C2 + a * (_C3 + a * _C4)))
+    if x < _CUT:
+        n = 16
+        for i in range(len(_SERIES_BOUND)):
+            if x <= _SERIES_BOUND[i]:
+                n = _SERIES_TERMS[i]
+                break
         acc = 0.0
-        for c in _TAYLOR_F:
-            acc = acc * a + c
+        for k in range(n - 1, -1, -1):
+            acc = acc * a + _TAYLOR_UP[k]
         return acc
     return (math.expm1(a) - a - a * a / 2) / (a * a * a)
 
