@@ -2,10 +2,11 @@
 
 Targets: ≥ 300× faster than scipy ``solve_ivp`` (DOP853, terminal events, restart in
 each regime) on the Fig. 17 run of 200 periods from y = 0, y' = 2πδ, at ≤ 1e-12 error
-against the 30-digit reference; batch ≥ 1e6 boundary events/s over 10⁴ trajectories
-(also shown against the scalar engine on the same starts, measured in the same run);
-and the time to settle the Fig. 17 start on its attractor, against one plain run of
-the same length.
+against the 30-digit reference — simulate() on each flavour of the event kernel
+(interpreted "python", its default for short runs, and "compiled"); batch ≥ 1e6
+boundary events/s over 10⁴ trajectories (also shown against simulate() on the
+interpreted kernel on the same starts, measured in the same run); and the time to
+settle the Fig. 17 start on its attractor, against one plain run of the same length.
 scipy is used here only, as the baseline — never from src/.
 
     .venv/bin/python -c "from bench.bench_simulate import run; import json; print(json.dumps(run(), indent=1))"
@@ -19,7 +20,7 @@ import time
 
 import numpy as np
 
-from gearrattle.simulation import simulate, simulate_batch
+from gearrattle.simulation import _simulate, simulate, simulate_batch
 
 D, E, B, K = 5e-5, 1e-4, 6e-4, 1e8
 V0 = 2 * math.pi * D
@@ -88,25 +89,31 @@ def run() -> list[dict]:
     rows = []
     for label, kappa in (("pwl", K), ("impacting", None)):
         ref = simulate(D, E, B, kappa, y0=0.0, v0=V0, periods=PERIODS, precision=30).final
-        t_ours, tr = _best(lambda: simulate(D, E, B, kappa, y0=0.0, v0=V0, periods=PERIODS),
-                           repeat=7, number=10)
         # The impacting baseline has no stiffness: the event is the wall itself.
         t_sc, (sc_final, _) = _best(lambda: _scipy_run(kappa if kappa else None), repeat=3)
-        e_ours, e_sc = _err(tr.final, ref), _err(sc_final, ref)
-        ratio = t_sc / t_ours
-        rows += [
-            dict(name=f"simulate_{label}_fig17_200p_time", value=t_ours, unit="s",
-                 baseline=t_sc, ratio=ratio, target=">= 300x faster than scipy DOP853"),
-            dict(name=f"simulate_{label}_fig17_200p_error", value=e_ours, unit="rel",
-                 baseline=e_sc, ratio=(e_sc / e_ours if e_ours else math.inf), target="<= 1e-12"),
-        ]
+        for flavour, suffix in (("python", ""), ("compiled", "_compiled")):
+            def one(flavour=flavour):
+                return _simulate(D, E, B, kappa, 0.0, V0, 0.0, PERIODS, 1.0, False, None,
+                                 10_000_000, flavour)
+
+            one()  # the compiled flavour: load numba and the cached kernel first
+            t_ours, tr = _best(one, repeat=7, number=10)
+            e_ours, e_sc = _err(tr.final, ref), _err(sc_final, ref)
+            rows += [
+                dict(name=f"simulate_{label}_fig17_200p_time{suffix}", value=t_ours, unit="s",
+                     baseline=t_sc, ratio=t_sc / t_ours,
+                     target=f">= 300x faster than scipy DOP853 ({flavour} kernel)"),
+                dict(name=f"simulate_{label}_fig17_200p_error{suffix}", value=e_ours, unit="rel",
+                     baseline=e_sc, ratio=(e_sc / e_ours if e_ours else math.inf),
+                     target="<= 1e-12"),
+            ]
     rng = np.random.default_rng(0)
     N = 10_000
     y0 = rng.uniform(-B, B, N)
     v0 = rng.uniform(-1e-3, 1e-3, N)
     workers = min(2, os.cpu_count() or 1)
     for label, kappa in (("pwl", K), ("impacting", None)):
-        # Same-run baseline: the scalar engine on the first 200 of the same starts.
+        # Same-run baseline: simulate() (interpreted kernel) on the first 200 of the starts.
         def scalar_subset():
             return sum(sum(1 for e in simulate(D, E, B, kappa, y0=y0[i], v0=v0[i], periods=50).events
                            if e[1] in ("impact", "contact_entry", "contact_exit"))
@@ -123,7 +130,8 @@ def run() -> list[dict]:
             if w == 1:
                 rows.append(dict(name=f"batch_{label}_1e4_traj_vs_scalar_engine", value=evs,
                                  unit="events/s", baseline=evs_scalar, ratio=evs / evs_scalar,
-                                 target="batch per-event speed-up over simulate() (same run)"))
+                                 target="batch per-event speed-up over simulate() on the "
+                                        "interpreted kernel (same run)"))
     # Classifying the Fig. 17 start (task: honest verdicts): settle, i.e. integrate until
     # the strobe repeats to 1e-7; the baseline is the same number of periods in one run.
     from gearrattle.simulation import simulate_long

@@ -64,8 +64,14 @@ def test_p10_at_r_against_simulation(r):
         tf, yf, vf = tr.final
         assert tf == pytest.approx(t + o.m, abs=1e-12)
         assert yf == pytest.approx(y, abs=1e-15)
-        # back at the wall, just before the impact: y' = v_in = v_out / r
-        assert vf == pytest.approx(-v / r, rel=1e-9)
+        # Back at the wall after m periods: the impact falls on t + m to within rounding,
+        # so the run ends either just before it (y' = v_in = v_out / r) or with it applied
+        # (y' = v_out); which one depends on the last ulp of the flow at t + m.
+        last = tr.events[-1] if tr.events else None
+        if last is not None and last[1] == "impact" and abs(last[0] - tf) <= 1e-12:
+            assert vf == pytest.approx(v, rel=1e-9)
+        else:
+            assert vf == pytest.approx(-v / r, rel=1e-9)
         if o.stable:
             y0, v0 = (float(z) for z in o.orbit.strobe())
             tr = simulate(P17.delta, P17.eps, P17.beta, None, y0=y0, v0=v0, t0=0.0, periods=50 * o.m, r=r)

@@ -1,4 +1,8 @@
-"""Event-driven simulation of eq. (14): accuracy, certificates, classifier, batch mode."""
+"""Event-driven simulation of eq. (14): accuracy, certificates, classifier, batch mode.
+
+simulate() runs the event kernel (gearrattle.kernel): compiled when numba is installed,
+else interpreted; precision=30 is its mpmath flavour. The batch tests compare the batch
+against simulate() on the interpreted flavour (GEARRATTLE_KERNEL=python)."""
 
 from __future__ import annotations
 
@@ -72,13 +76,12 @@ def test_pwl_itinerary_alternates_and_contacts_last_contact_time(fig17_pwl):
 def test_no_crossing_stepped_over_dense_check(fig17_pwl):
     """Sample every leg densely: each stays in its own region (no missed crossing)."""
     tr, _ = fig17_pwl
-    eng = tr._engine
     legs = tr.legs
     for i, (tg, reg, y, v, base, tau) in enumerate(legs[:40]):
         t_next = legs[i + 1][0] if i + 1 < len(legs) else tr.final[0]
         ss = np.linspace(0, t_next - tg, 400)[1:-1]
         for s in ss:
-            yy, _ = eng._state(reg, tau, s, y, v)
+            yy, _ = tr._state(reg, tau, s, y, v)  # the kernel's leg flow
             if reg == FREEPLAY:
                 assert abs(yy) <= B * (1 + 1e-12)
             elif reg == CONTACT_PLUS:
@@ -155,13 +158,16 @@ def test_bad_inputs_raise(kw):
     assert name in str(exc.value)
 
 
-def test_batch_agrees_with_scalar():
-    # 80 starts: all but the last ~12 stay in the vectorised rounds to the end.
+def test_batch_agrees_with_scalar(monkeypatch):
+    """simulate_batch (compiled when numba is installed) against simulate() on the
+    interpreted kernel flavour: the same events and final states."""
     rng = np.random.default_rng(7)
     y0 = rng.uniform(-B, B, 80)
     v0 = rng.uniform(-1e-3, 1e-3, 80)
     for kappa in (K, None):
+        monkeypatch.delenv("GEARRATTLE_KERNEL", raising=False)
         br = simulate_batch(D, E, B, kappa, y0=y0, v0=v0, periods=20)
+        monkeypatch.setenv("GEARRATTLE_KERNEL", "python")
         for i in range(y0.size):
             tr = simulate(D, E, B, kappa, y0=y0[i], v0=v0[i], periods=20)
             bound = [e for e in tr.events if e[1] in ("impact", "contact_entry", "contact_exit")]
@@ -174,12 +180,14 @@ def test_batch_agrees_with_scalar():
             assert abs(br.v[i] - tr.final[2]) <= 1e-9 * abs(tr.final[2])
 
 
-def test_batch_long_run_stays_vectorised_and_exact():
-    """One trajectory over 1000 periods in the batch engine (never handed to the scalar
-    engine) matches simulate(): the freeplay window keeps the convex certificate valid
-    however long the run, and the time base keeps the forcing phase exact."""
+def test_batch_long_run_stays_vectorised_and_exact(monkeypatch):
+    """One trajectory over 1000 periods in the batch (compiled) matches simulate() on the
+    interpreted flavour: the freeplay window keeps the convex certificate valid however
+    long the run, and the time base keeps the forcing phase exact."""
     for kappa in (K, None):
+        monkeypatch.delenv("GEARRATTLE_KERNEL", raising=False)
         br = simulate_batch(D, E, B, kappa, y0=[0.0], v0=[V0], periods=1000)
+        monkeypatch.setenv("GEARRATTLE_KERNEL", "python")
         tr = simulate(D, E, B, kappa, y0=0.0, v0=V0, periods=1000)
         assert not br.fallback[0]
         bound = [e for e in tr.events if e[1] in ("impact", "contact_entry", "contact_exit")]
@@ -316,3 +324,21 @@ def test_cli_simulate_json_shape_and_progress_on_stderr():
         assert word in h, word
     r = cli("--rtol", "-1")
     assert r.returncode == 2 and "--rtol" in r.stderr
+
+
+def test_kernel_flavour_of_a_run(monkeypatch):
+    """Float runs pick the kernel flavour from their length (compiled from
+    COMPILED_FROM_PERIODS on, when numba is installed), GEARRATTLE_KERNEL overrides it,
+    precision=N is the mpmath flavour; a bad GEARRATTLE_KERNEL is a GearRattleError."""
+    from gearrattle.kernel import numba_available
+    from gearrattle.simulation import COMPILED_FROM_PERIODS, float_flavour
+
+    monkeypatch.delenv("GEARRATTLE_KERNEL", raising=False)
+    assert simulate(periods=2)._kernel[0].name == "python"
+    assert float_flavour(COMPILED_FROM_PERIODS) == ("compiled" if numba_available() else "python")
+    assert simulate(periods=2, precision=20)._kernel[0].name == "mpmath"
+    monkeypatch.setenv("GEARRATTLE_KERNEL", "python")
+    assert float_flavour(1e6) == "python"
+    monkeypatch.setenv("GEARRATTLE_KERNEL", "fast")
+    with pytest.raises(GearRattleError, match="GEARRATTLE_KERNEL"):
+        simulate(periods=2)

@@ -15,10 +15,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .kernel import CONTACT_PLUS, STUCK_PLUS
+
 if TYPE_CHECKING:
     from .simulation import Trajectory
 
-__all__ = ["Classification", "classify", "diagnose", "CLASS_LABELS", "SETTLE_DAMPING_TIMES"]
+__all__ = ["Classification", "classify", "diagnose", "strobe_residuals", "CLASS_LABELS", "SETTLE_DAMPING_TIMES"]
 
 #: Damping times 2/δ a run must span before a non-periodic tail may be called "other":
 #: transients decay like e^{−δt/2} (the Floquet multipliers of the rattling orbits have
@@ -77,18 +79,29 @@ def classify(traj: Trajectory, tail: int | None = None, m_max: int = 60, rtol: f
     return diagnose(traj, tail=tail, m_max=m_max, rtol=rtol).label
 
 
-def _residuals(st, k, m_max, scale_v, beta):
-    """r_m = max over the last k samples of max(|Δy|/β, |Δy'|/scale_v), Δ = X_j − X_{j−m}."""
-    n = len(st)
-    out = np.full(m_max, np.inf)
+def strobe_residuals(X, m_max: int, tail: int, scale=(1.0, 1.0)) -> np.ndarray:
+    """Period residuals of many strobe sequences at once — the one periodicity test of
+    :func:`diagnose` and of the census (census.py): for rows X (N, n, 2) of samples
+    (y, y') at consecutive periods, newest last, r_m = max over the newest
+    k_m = min(max(tail, 2m), n − m) samples of max(|Δy|/scale₀, |Δy'|/scale₁),
+    Δ = X_j − X_{j−m}, for m = 1..m_max (∞ where fewer than max(2, m) samples compare).
+    Returns (N, m_max)."""
+    X = np.asarray(X, dtype=float)
+    N, n = X.shape[0], X.shape[1]
+    sc = np.asarray(scale, dtype=float)
+    out = np.full((N, m_max), np.inf)
     for m in range(1, m_max + 1):
-        kk = min(max(k, 2 * m), n - m)
+        kk = min(max(tail, 2 * m), n - m)
         if kk < max(2, m):
             break
-        a, b = st[n - kk:], st[n - kk - m:n - m]
-        out[m - 1] = max(np.max(np.abs(a[:, 1] - b[:, 1])) / beta,
-                         np.max(np.abs(a[:, 2] - b[:, 2])) / scale_v)
+        out[:, m - 1] = (np.abs(X[:, n - kk:] - X[:, n - kk - m:n - m]) / sc).max(axis=(1, 2))
     return out
+
+
+def _residuals(st, k, m_max, scale_v, beta):
+    """r_m = max over the last k samples of max(|Δy|/β, |Δy'|/scale_v), Δ = X_j − X_{j−m}
+    (rows of st: t, y, y'): :func:`strobe_residuals` of one sequence."""
+    return strobe_residuals(np.asarray(st, dtype=float)[None, :, 1:], m_max, k, (beta, scale_v))[0]
 
 
 def diagnose(traj: Trajectory, tail: int | None = None, m_max: int = 60,
@@ -121,9 +134,6 @@ def diagnose(traj: Trajectory, tail: int | None = None, m_max: int = 60,
     if tail is None:
         tail = max(4, min(int(span // 3), 60))
     last_ev = float(traj.events[-1][0]) if traj.events else t_start
-    # Imported here: simulation.py imports this module (Trajectory.classification).
-    from .simulation import CONTACT_PLUS, STUCK_PLUS
-
     if traj.legs and traj.legs[-1][1] == STUCK_PLUS:
         return Classification("silent", "stuck on +β after chattering (restitution r < 1, "
                               "Sec. 4.1): the drive holds it there", **base)

@@ -1,14 +1,25 @@
-"""The compiled event kernel: eq. (14) advanced event by event for many starts at once.
+"""The event kernel: eq. (14) advanced event by event, for one start or many at once.
 
     y'' + δy' + 2B(y, β, κ) = 4πδ + ε cos 2πt,     regimes (15)-(17),
 
 or, with ``kappa=None``, the impacting limit κ → ∞ with restitution y' ↦ −r·y' at
-|y| = β. It runs the algorithm of :mod:`gearrattle.simulation` (``_Engine``) step for
-step, compiled with numba: one flat loop over the events of each trajectory, plain
-arrays in and out, trajectories spread over the cores with ``numba.prange``. What the
-Python driver :func:`run_kernel` adds: validation, the derived constants, the output
-arrays and their interpretation (:class:`KernelResult`). numba is imported on the first
-call only; ``import gearrattle.kernel`` stays cheap.
+|y| = β. The one implementation of the event algorithm: one flat loop over the events
+of each trajectory (:func:`_run_one`), plain arrays in and out. It runs in three
+flavours of the same code objects (:func:`get_flavour`; each namespace rebinds ``math``,
+the flows of :data:`_FLOWS` and the precision constants ``_ACCEPT``, ``_ULP``):
+
+* "compiled": numba, float64, trajectories spread over the cores with ``numba.prange``
+  (compiled once, cached on disk);
+* "python": interpreted on Python floats with the ``model_math`` flows — what runs
+  when numba (an optional extra) is not installed;
+* "mpmath": interpreted at the working mpmath precision with the ``model_mpmath``
+  flows, Halley's acceptance 2^−(prec/3+2) and ulp 2^−prec: the high-precision
+  reference (``simulate(..., precision=30)``).
+
+What the Python driver :func:`run_kernel` adds: validation, the derived constants, the
+output arrays and their interpretation (:class:`KernelResult`). simulate(), the batch
+and the census all run on it. numba is imported on the first compiled call only;
+``import gearrattle.kernel`` stays cheap.
 
 The legs are the closed-form flows that derive/ emits (``generated/model_math.py``:
 ``freeplay_state``, ``contact_plus_state``, ``contact_minus_state``, the flow
@@ -49,15 +60,17 @@ No crossing is stepped over. The certificate of each branch, and why it suffices
   of y near β is the Zeno limit of r < 1: held on the wall while the drive pushes into it,
   released where ±F(t) changes sign (needs ε > 4πδ, never under eq. 23).
 
-Crossing times come from the same safeguarded Halley / degree-5 Taylor iterations as the
-scalar engine, with the same acceptance tests, so both paths agree to rounding.
+Crossing times come from safeguarded Halley / degree-5 Taylor iterations whose acceptance
+tests scale with the flavour's ulp, so the compiled and interpreted float64 flavours agree
+to rounding and the mpmath flavour converges to its own precision.
 
 Outputs per trajectory: final (t, y, y'), status, event counts per kind and wall
 (:data:`COUNT_COLUMNS`), stroboscopic samples (y, y') at integer t from a given k, and
 optionally the product of flow Jacobians and saltation matrices (eqs. 45, 47, 49-52; the
 PWL field is continuous across |y| = β, so its saltations are the identity), kept
 normalised with its log-scale apart (Lyapunov exponents over 10⁶ periods overflow
-otherwise), and the first events themselves.
+otherwise), and the first events and legs themselves (a leg: its entry time, regime and
+state, from which simulate()'s Trajectory evaluates the run at any time).
 """
 
 from __future__ import annotations
@@ -74,23 +87,28 @@ import numpy as np
 
 from .params import FIG17
 
-__all__ = ["run_kernel", "KernelResult", "COUNT_COLUMNS", "STATUS", "compile_kernel"]
+__all__ = ["run_kernel", "KernelResult", "COUNT_COLUMNS", "STATUS", "compile_kernel", "Flavour",
+           "get_flavour", "default_flavour"]
 
 _INF = math.inf
-#: Same constants as the scalar engine (gearrattle.simulation): the window of the
-#: freeplay envelopes, Halley's acceptance (relative to the leg's time scale), ulp(1).
+#: The window of the freeplay envelopes (periods), Halley's acceptance (relative to the
+#: leg's time scale) and ulp(1) of float64; the mpmath flavour rebinds the last two.
 _WINDOW = 4.0
 _ACCEPT = 1e-6
 _ULP = 2.0**-52
+#: Newton on the freeplay surrogate stops when its next correction is below this (periods):
+#: _freeplay_guess.
+_GUESS_TOL = 5e-5
 
+#: Regime of a leg (the one definition: simulation, attractor and census import these).
 FREEPLAY, CONTACT_PLUS, CONTACT_MINUS, STUCK_PLUS, STUCK_MINUS = 0, 1, -1, 2, -2
 
-#: Event kinds, in the order of gearrattle.simulation.EVENT_KINDS; an event's code is
+#: Event kinds (gearrattle.simulation.EVENT_KINDS); an event's code is
 #: 2·kind + (0 at +β, 1 at −β), and the columns of ``counts`` follow it.
 KINDS = ("impact", "contact_entry", "contact_exit", "stick", "release")
 COUNT_COLUMNS = tuple(f"{k}{s}" for k in KINDS for s in "+-")
 
-#: Status codes; the texts are those of simulation.Trajectory.status.
+#: Status codes; the texts are simulation.Trajectory.status.
 STATUS = ("ok", "max_events",
           "stalled: freeplay leg did not resolve (grazing at rounding level)",
           "stalled: turning point not found",
@@ -111,6 +129,7 @@ _NP = 19
 # Generated flows, bound to their compiled versions by compile_kernel() (numba resolves
 # globals when it compiles, i.e. at the first call, after the binding).
 _fp = _cp = _cm = _fpj = _cj = _salt_p = _salt_m = None
+_fpe = _fpl = None
 
 
 # --------------------------------------------------------------------------- helpers
@@ -199,14 +218,16 @@ def _state(regime, t, s, y, v, P):
 def _ev3(mode, sgn, t0, s, y0, v0, P):
     """(g, g', g'', y, v) for the Halley iteration.
 
-    mode 0: g = y' of a freeplay leg (its turning point); mode 1: g = ±(y ∓ β) of a
-    contact leg at ±β. Higher derivatives from the regime ODE.
+    mode 0: g = y' of a freeplay leg (its turning point), (y0, v0) its *reduced* entry
+    (``freeplay_leg_entry``, see :func:`_freeplay_leg`); mode 1: g = ±(y ∓ β) of a
+    contact leg at ±β entered in (y0, v0). Higher derivatives from the regime ODE.
     """
     d, e, tp, fourpid = P[P_D], P[P_E], P[P_TWOPI], P[P_FOURPID]
     if mode == 0:
-        y, v = _fp(t0, s, y0, v0, d, e)
-        a = fourpid + e * math.cos(tp * (t0 + s)) - d * v
-        j = -tp * e * math.sin(tp * (t0 + s)) - d * a
+        # The flow returns cos/sin 2π(t0+s), the same angle as tp·(t0+s) bit for bit.
+        y, v, c, sn = _fpl(t0, s, y0, v0, d, e)
+        a = fourpid + e * c - d * v
+        j = -tp * e * sn - d * a
         return v, a, j, y, v
     y, v = _contact_state(sgn, t0, s, y0, v0, P)
     g = sgn * (y - sgn * P[P_B])
@@ -216,12 +237,17 @@ def _ev3(mode, sgn, t0, s, y0, v0, P):
 
 
 def _ev2(mode, sgn, level, t0, s, y0, v0, P):
-    """(g, g', y, v) for the Taylor iteration: mode 0 freeplay g = y − level, mode 1 contact."""
+    """(g, g', y, v, cos 2π(t0+s), sin 2π(t0+s)) for the Taylor iteration.
+
+    mode 0: freeplay g = y − level, (y0, v0) the leg's reduced entry (as in :func:`_ev3`);
+    mode 1: contact. The forcing phase comes with the freeplay flow (no second sin/cos).
+    """
     if mode == 0:
-        y, v = _fp(t0, s, y0, v0, P[P_D], P[P_E])
-        return y - level, v, y, v
+        y, v, c, sn = _fpl(t0, s, y0, v0, P[P_D], P[P_E])
+        return y - level, v, y, v, c, sn
     y, v = _contact_state(sgn, t0, s, y0, v0, P)
-    return sgn * (y - sgn * P[P_B]), sgn * v, y, v
+    ph = P[P_TWOPI] * (t0 + s)
+    return sgn * (y - sgn * P[P_B]), sgn * v, y, v, math.cos(ph), math.sin(ph)
 
 
 def _dv(gp, gpp, step, v):
@@ -271,7 +297,8 @@ def _taylor_root(mode, sgn, level, sgnF, k2, t0, y0, v0, P, lo, hi, s, lo_sign):
 
     g and g' from the flow, g⁽ⁿ⁾ = ±F⁽ⁿ⁻²⁾ − δg⁽ⁿ⁻¹⁾ − 2κg⁽ⁿ⁻²⁾ from the regime ODE; a step
     is accepted when the truncation |g⁽⁶⁾|Δ⁶/720 moves the zero by ≲ ulp(t) and g' by
-    ≲ ulp(g'). Returns (ok, s, v).
+    ≲ ulp(g'). (y0, v0) as :func:`_ev2` takes them (mode 0: the leg's reduced entry).
+    Returns (ok, s, v).
     """
     d, e, tp, fourpid = P[P_D], P[P_E], P[P_TWOPI], P[P_FOURPID]
     eps_t = 4 * _ULP
@@ -281,19 +308,26 @@ def _taylor_root(mode, sgn, level, sgnF, k2, t0, y0, v0, P, lo, hi, s, lo_sign):
     if not (lo < s < hi):
         s = (lo + hi) / 2
     for _ in range(60):
-        g0, g1, y, v = _ev2(mode, sgn, level, t0, s, y0, v0, P)
-        ph = tp * (t0 + s)
-        c, sn = math.cos(ph), math.sin(ph)
+        g0, g1, y, v, c, sn = _ev2(mode, sgn, level, t0, s, y0, v0, P)
         f0 = sgnF * (fourpid + e * c)
         f1 = -sgnF * tp * e * sn
         f2 = -sgnF * tp2 * e * c
         f3 = sgnF * tp2 * tp * e * sn
         f4 = sgnF * tp4 * e * c
-        g2 = f0 - d * g1 - k2 * g0
-        g3 = f1 - d * g2 - k2 * g1
-        g4 = f2 - d * g3 - k2 * g2
-        g5 = f3 - d * g4 - k2 * g3
-        g6 = f4 - d * g5 - k2 * g4
+        if mode == 0:
+            # Freeplay, k2 = 0: the same values (x − 0·g = x), one operation less per step
+            # on this chain, which is on every crossing's critical path.
+            g2 = f0 - d * g1
+            g3 = f1 - d * g2
+            g4 = f2 - d * g3
+            g5 = f3 - d * g4
+            g6 = f4 - d * g5
+        else:
+            g2 = f0 - d * g1 - k2 * g0
+            g3 = f1 - d * g2 - k2 * g1
+            g4 = f2 - d * g3 - k2 * g2
+            g5 = f3 - d * g4 - k2 * g3
+            g6 = f4 - d * g5 - k2 * g4
         if g0 == 0:
             return True, s, v
         if (g0 > 0) == (lo_sign > 0):
@@ -305,14 +339,19 @@ def _taylor_root(mode, sgn, level, sgnF, k2, t0, y0, v0, P, lo, hi, s, lo_sign):
         else:
             a2, a3, a4, a5 = g2 / 2, g3 / 6, g4 / 24, g5 / 120
             x = -g0 / g1
+            # x is added to s, so it is needed to a fraction of ulp(t), not of ulp(x): Newton
+            # converges quadratically, its next correction is ≈ |p''/(2p')|·dx², and once that
+            # is below eps_t·(|t0| + |s|)/8 a further step (a division deep) changes nothing.
+            xtol = eps_t * (abs(t0) + abs(s)) / 8
             for _k in range(8):
                 p = g0 + x * (g1 + x * (a2 + x * (a3 + x * (a4 + x * a5))))
                 dp = g1 + x * (2 * a2 + x * (3 * a3 + x * (4 * a4 + x * 5 * a5)))
                 if dp == 0:
                     break
+                hp = a2 + x * (3 * a3 + x * (6 * a4 + x * 10 * a5))  # p''/2
                 dx = p / dp
                 x = x - dx
-                if abs(dx) <= eps_t * abs(x):
+                if abs(dx) <= eps_t * abs(x) or abs(hp * dx * dx) <= xtol * abs(dp):
                     break
         new = s + x
         # Inclusive, as in the scalar engine: a converged step can round onto the end.
@@ -334,34 +373,53 @@ def _taylor_root(mode, sgn, level, sgnF, k2, t0, y0, v0, P, lo, hi, s, lo_sign):
 
 
 # --------------------------------------------------------------------------- freeplay leg
-def _freeplay_guess(t0, sk, yk, vk, level, lo, hi, P):
-    """Start of the crossing iteration: the undamped surrogate of eq. (16), 4 Newton steps."""
+def _freeplay_guess(t0, sk, yk, vk, ck, sn, level, lo, hi, P):
+    """Start of the crossing iteration: the undamped surrogate of eq. (16), ≤ 4 Newton steps.
+
+    Stops once the next Newton correction, |f''/(2f')|·step² (quadratic convergence), is
+    below _GUESS_TOL periods: the surrogate itself is ~3e-5 periods off the crossing (δ
+    neglected in its forcing part; Fig. 17 legs), and the Taylor iteration that follows
+    accepts its first step from anywhere within ~4e-4, so a further Newton step (a sin/cos
+    pair on the leg's critical path) would buy nothing. The guess only seeds that
+    iteration; its acceptance tests alone fix the accuracy of the crossing. (ck, sn) are
+    cos/sin 2π(t0 + sk), as the flow returned them with (yk, vk).
+    """
     d, e, twopi = P[P_D], P[P_E], P[P_TWOPI]
     tk = t0 + sk
-    ck, sn = math.cos(twopi * tk), math.sin(twopi * tk)
     a0 = P[P_FOURPID] - d * vk
     c4 = e / (twopi * twopi)
-    sigma = (lo + hi) / 2 - sk if hi != _INF else lo - sk
+    e1 = e / twopi
     lo_, hi_ = lo - sk, hi - sk
+    # Start: the root of the surrogate less its bounded part c4(ck − cos ph) (|·| ≤ 2c4), a
+    # quadratic; within ~2c4/|y'| of the surrogate's root, so one Newton step usually
+    # suffices (two from the middle of the envelopes' bracket, which is the fallback).
+    sigma = _first_pos_root(yk - level, vk - e1 * sn, a0 / 2)
+    if not (lo_ <= sigma <= hi_):
+        sigma = (lo + hi) / 2 - sk if hi != _INF else lo - sk
     for _ in range(4):
         ph = twopi * (tk + sigma)
-        f = yk - level + vk * sigma + a0 * sigma * sigma / 2 + c4 * (ck - math.cos(ph) - twopi * sigma * sn)
-        fp_ = vk + a0 * sigma + e * (math.sin(ph) - sn) / twopi
+        c = math.cos(ph)
+        f = yk - level + vk * sigma + a0 * sigma * sigma / 2 + c4 * (ck - c - twopi * sigma * sn)
+        fp_ = vk + a0 * sigma + e1 * (math.sin(ph) - sn)
         if fp_ == 0:
             break
-        new = sigma - f / fp_
+        step = -f / fp_
+        new = sigma + step
         if not (lo_ <= new <= hi_):
             break
         sigma = new
+        if abs((a0 + e * c) * step * step) <= 2 * _GUESS_TOL * abs(fp_):
+            break
     return sk + sigma
 
 
-def _freeplay_root(t0, y0, v0, level, side, lo, hi, guess, lo_sign, P):
+def _freeplay_root(t0, yr, vr, level, side, lo, hi, guess, lo_sign, P):
+    """The crossing of y = level in [lo, hi] on the leg of reduced entry (yr, vr)."""
     if hi <= lo:
         # Degenerate bracket (crossing known to rounding): take it.
-        y, v = _fp(t0, lo, y0, v0, P[P_D], P[P_E])
+        y, v, _c, _sn = _fpl(t0, lo, yr, vr, P[P_D], P[P_E])
         return _FOUND, lo, side, v
-    ok, s, v = _taylor_root(0, 1, level, 1.0, 0.0, t0, y0, v0, P, lo, hi, guess, lo_sign)
+    ok, s, v = _taylor_root(0, 1, level, 1.0, 0.0, t0, yr, vr, P, lo, hi, guess, lo_sign)
     if not ok:
         return _STALL, 0.0, _ST_FP_ROOT, 0.0
     return _FOUND, s, side, v
@@ -372,8 +430,12 @@ def _freeplay_leg(t0, y0, v0, s_end, P):
 
     Returns (outcome, s, side, v); with outcome _STALL, ``side`` is the status code.
     Envelopes over windows of _WINDOW + 4|y'_k|/F_min periods, as the scalar engine.
+    The flow is evaluated from the leg's reduced entry (yr, vr) (``freeplay_leg_entry``,
+    derive/model.py ``freeplay_leg_split``): its t0-dependent part once per leg, so an
+    evaluation costs one sin/cos pair, φ₃ and a few products.
     """
     d, e, b = P[P_D], P[P_E], P[P_B]
+    yr, vr, ck, sn = _fpe(t0, y0, v0, d, e)
     F0, Fmin = P[P_F0], P[P_FMIN]
     sk, yk, vk = 0.0, y0, v0
     win_k = 4 / Fmin if Fmin > 0 else 0.0
@@ -399,7 +461,7 @@ def _freeplay_leg(t0, y0, v0, s_end, P):
         if tUp > W and tDn > W:
             if capped:
                 sk = w_end
-                yk, vk = _fp(t0, sk, y0, v0, d, e)
+                yk, vk, ck, sn = _fpl(t0, sk, yr, vr, d, e)
                 continue
             return _NONE, 0.0, 0, 0.0
         if amin > 0:
@@ -420,29 +482,29 @@ def _freeplay_leg(t0, y0, v0, s_end, P):
                     # Ambiguous: locate the turning point y' = 0 (y' is monotone).
                     lo = sk + (-vk) / amax
                     hi = sk + (-vk) / amin
-                    if hi > w_end and _fp(t0, w_end, y0, v0, d, e)[1] < 0:
+                    if hi > w_end and _fpl(t0, w_end, yr, vr, d, e)[1] < 0:
                         sm = _INF
                     else:
                         if hi > w_end:
                             hi = w_end
-                        ok, sm, _vm = _root(0, 1, t0, y0, v0, P, lo, hi, (lo + hi) / 2, 1.0, -1)
+                        ok, sm, _vm = _root(0, 1, t0, yr, vr, P, lo, hi, (lo + hi) / 2, 1.0, -1)
                         if not ok:
                             return _STALL, 0.0, _ST_TURN, 0.0
                     if sm >= w_end:
-                        ye, ve = _fp(t0, w_end, y0, v0, d, e)
+                        ye, ve, ce, se = _fpl(t0, w_end, yr, vr, d, e)
                         if ye > -b:
                             if capped:
-                                sk, yk, vk = w_end, ye, ve
+                                sk, yk, vk, ck, sn = w_end, ye, ve, ce, se
                                 continue
                             return _NONE, 0.0, 0, 0.0
                         side = -1
                     else:
-                        ym, vm = _fp(t0, sm, y0, v0, d, e)
+                        ym, vm, c_m, s_m = _fpl(t0, sm, yr, vr, d, e)
                         if ym <= -b:
                             side = -1
                             hi_cap = sm
                         else:
-                            sk, yk, vk = sm, ym, vm
+                            sk, yk, vk, ck, sn = sm, ym, vm, c_m, s_m
                             cont = True
             if cont:
                 continue
@@ -461,30 +523,30 @@ def _freeplay_leg(t0, y0, v0, s_end, P):
             if lo > w_end:
                 if capped:
                     sk = w_end
-                    yk, vk = _fp(t0, sk, y0, v0, d, e)
+                    yk, vk, ck, sn = _fpl(t0, sk, yr, vr, d, e)
                     continue
                 return _NONE, 0.0, 0, 0.0
             if hi > w_end:
-                ye, ve = _fp(t0, w_end, y0, v0, d, e)
+                ye, ve, ce, se = _fpl(t0, w_end, yr, vr, d, e)
                 if (ye - level > 0) == (lo_sign > 0) and ye != level:
                     if capped:
-                        sk, yk, vk = w_end, ye, ve
+                        sk, yk, vk, ck, sn = w_end, ye, ve, ce, se
                         continue
                     return _NONE, 0.0, 0, 0.0
                 hi = w_end
-            guess = _freeplay_guess(t0, sk, yk, vk, level, lo, hi, P)
-            return _freeplay_root(t0, y0, v0, level, side, lo, hi, guess, lo_sign, P)
+            guess = _freeplay_guess(t0, sk, yk, vk, ck, sn, level, lo, hi, P)
+            return _freeplay_root(t0, yr, vr, level, side, lo, hi, guess, lo_sign, P)
         # General case: conservative advancement with a monotone-bracket test.
         late_up = _first_pos_root(yk - b, vk, amin / 2)
         if late_up <= W and vk > 0 and vk + amin * late_up > 0 and late_up < tDn:
             lo, hi = sk + tUp, sk + late_up
-            guess = _freeplay_guess(t0, sk, yk, vk, b, lo, hi, P)
-            return _freeplay_root(t0, y0, v0, b, 1, lo, hi, guess, -1, P)
+            guess = _freeplay_guess(t0, sk, yk, vk, ck, sn, b, lo, hi, P)
+            return _freeplay_root(t0, yr, vr, b, 1, lo, hi, guess, -1, P)
         late_dn = _first_pos_root(yk + b, vk, amax / 2)
         if late_dn <= W and vk < 0 and vk + amax * late_dn < 0 and late_dn < tUp:
             lo, hi = sk + tDn, sk + late_dn
-            guess = _freeplay_guess(t0, sk, yk, vk, -b, lo, hi, P)
-            return _freeplay_root(t0, y0, v0, -b, -1, lo, hi, guess, 1, P)
+            guess = _freeplay_guess(t0, sk, yk, vk, ck, sn, -b, lo, hi, P)
+            return _freeplay_root(t0, yr, vr, -b, -1, lo, hi, guess, 1, P)
         safe = tUp if tUp < tDn else tDn
         tiny = 64 * _ULP * (1 + abs(t0 + sk))
         if safe < tiny:
@@ -494,7 +556,7 @@ def _freeplay_leg(t0, y0, v0, s_end, P):
                 return _NONE, 0.0, 0, 0.0
             safe = W
         sk = sk + safe
-        yk, vk = _fp(t0, sk, y0, v0, d, e)
+        yk, vk, ck, sn = _fpl(t0, sk, yr, vr, d, e)
         if yk >= b or yk <= -b:
             return _FOUND, sk, (1 if yk >= b else -1), vk
 
@@ -659,7 +721,7 @@ def _strobe_leg(regime, base, t, s, y, v, P, i, k_lo, strobe):
     if ns == 0:
         return
     k_first = k_lo[i] - base  # strobe index 0, relative to base
-    kk = math.ceil(t)
+    kk = int(math.ceil(t))  # int: an index, also where math.ceil returns a number (mpmath)
     if kk < k_first:
         kk = k_first
     last = k_first + ns - 1
@@ -681,9 +743,52 @@ def _record(i, code, time, vel, counts, ev_t, ev_code, ev_v, ev_n):
     ev_n[i] = n + 1
 
 
+def _record_leg(i, base, t, regime, y, v, lg_f, lg_i, lg_n):
+    """Leg n of trajectory i: entered at base + t (base an integer, t ∈ [0, 1)) in (y, v)."""
+    n = lg_n[i]
+    if n < lg_f.shape[1]:
+        lg_f[i, n, 0] = t
+        lg_f[i, n, 1] = y
+        lg_f[i, n, 2] = v
+        lg_i[i, n, 0] = base
+        lg_i[i, n, 1] = regime
+    lg_n[i] = n + 1
+
+
+class _Rows:
+    """What the interpreted flavours record into: one list per trajectory, of at most
+    ``cap`` rows (why: no capacity to guess, so an event-dense run needs no second run;
+    their ``_record`` and ``_record_leg`` are the two functions below)."""
+
+    def __init__(self, n, cap):
+        self.rows = [[] for _ in range(n)]
+        self.cap = cap
+
+
+def _record_rows(i, code, time, vel, counts, ev_t, ev_code, ev_v, ev_n):
+    counts[i, code] += 1
+    n = ev_n[i]
+    if n < ev_t.cap:
+        ev_t.rows[i].append((time, code, vel))
+    ev_n[i] = n + 1
+
+
+def _record_leg_rows(i, base, t, regime, y, v, lg_f, lg_i, lg_n):
+    n = lg_n[i]
+    if n < lg_f.cap:
+        lg_f.rows[i].append((t, y, v, base, regime))
+    lg_n[i] = n + 1
+
+
 def _run_one(i, P, t0, y0, v0, t_end, max_events, k_lo, strobe, final, counts, status,
-             perm, want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n):
-    """Trajectory i from (t0, y0, v0) to t_end: simulation._Engine.run, compiled."""
+             perm, want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n, lg_f, lg_i, lg_n):
+    """Trajectory i from (t0, y0, v0) to t_end, event by event.
+
+    Time is kept as base (an integer) + t with t ∈ [0, 1): the forcing has period 1 and
+    the flows depend on t₀ only through cos/sin 2πt₀, so passing the fractional part
+    keeps the forcing phase (and the event times) accurate to ulp(1) instead of ulp(t)
+    late in long runs. Every leg is recorded (:func:`_record_leg`) while ``lg_f`` has room.
+    """
     b = P[P_B]
     impacting = P[P_IMPACT] != 0
     r = P[P_R]
@@ -705,6 +810,7 @@ def _run_one(i, P, t0, y0, v0, t_end, max_events, k_lo, strobe, final, counts, s
     J0, J1, J2, J3 = 1.0, 0.0, 0.0, 1.0
     lg = 0.0
     while True:
+        _record_leg(i, base, t, regime, y, v, lg_f, lg_i, lg_n)
         s_end = (t_end - base) - t
         if regime == FREEPLAY:
             if impacting and ((y == b and v > 0) or (y == -b and v < 0)):
@@ -808,18 +914,18 @@ def _run_one(i, P, t0, y0, v0, t_end, max_events, k_lo, strobe, final, counts, s
 
 
 def _loop_parallel(P, t0, y0, v0, t_end, max_events, k_lo, strobe, final, counts, status, perm,
-                   want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n):
-    for i in _prange(t0.shape[0]):
+                   want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n, lg_f, lg_i, lg_n):
+    for i in _prange(len(t0)):
         _run_one(i, P, t0[i], y0[i], v0[i], t_end[i], max_events, k_lo, strobe, final, counts,
-                 status, perm, want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n)
+                 status, perm, want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n, lg_f, lg_i, lg_n)
 
 
 def _loop_serial(P, t0, y0, v0, t_end, max_events, k_lo, strobe, final, counts, status, perm,
-                 want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n):
+                 want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n, lg_f, lg_i, lg_n):
     # Why a serial twin: a parallel region costs ~10 µs to start, a single short run less.
-    for i in range(t0.shape[0]):
+    for i in range(len(t0)):
         _run_one(i, P, t0[i], y0[i], v0[i], t_end[i], max_events, k_lo, strobe, final, counts,
-                 status, perm, want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n)
+                 status, perm, want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n, lg_f, lg_i, lg_n)
 
 
 _prange = range  # numba.prange once compiled
@@ -827,14 +933,6 @@ _prange = range  # numba.prange once compiled
 # --------------------------------------------------------------------------- compilation
 _COMPILED: dict = {}
 _LOCK = threading.Lock()
-#: Compiled in this order: each function's callees are bound to their compiled versions
-#: before numba types the caller.
-_CHAIN = ("_first_pos_root", "_cubic_range", "_forcing", "_contact_state", "_state", "_ev3",
-          "_ev2", "_dv", "_root", "_taylor_root", "_freeplay_guess", "_freeplay_root",
-          "_freeplay_leg", "_contact_bounds", "_permanent", "_contact_general", "_contact_leg",
-          "_stuck_leg", "_leg_jacobian", "_strobe_leg", "_record", "_run_one")
-
-
 def _cache_dir() -> str:
     """Where numba's cache goes: $GEARRATTLE_NUMBA_CACHE, else $NUMBA_CACHE_DIR, else
     ~/.cache/gearrattle/numba (the temp folder when that cannot be written).
@@ -884,6 +982,8 @@ def _float_constants(code):
 #: The kernel's global name → the generated flow (generated/model_*.py) bound to it.
 _FLOWS = {
     "_fp": "freeplay_state",
+    "_fpe": "freeplay_leg_entry",
+    "_fpl": "freeplay_leg_state",
     "_cp": "contact_plus_state",
     "_cm": "contact_minus_state",
     "_fpj": "freeplay_jacobian",
@@ -893,8 +993,35 @@ _FLOWS = {
 }
 
 
+#: Rebuilt in every flavour but not wrapped: the loops (compiled apart, the parallel one
+#: with prange) and P's builder (called from Python).
+_UNWRAPPED = ("_loop_serial", "_loop_parallel", "_params_vector")
+
+
+def _rebind(wrap, bind: dict) -> dict:
+    """The kernel's functions on a namespace of their own: a copy of this module's
+    globals with ``bind`` (math, np, the :data:`_FLOWS` names, _ACCEPT, _ULP, …) rebound,
+    every function of this file rebuilt from its code object and passed through ``wrap``
+    (``numba.njit``, lazy, or the identity to interpret it). Why: one algorithm — the
+    same code objects — runs compiled, on Python floats and on mpmath numbers; the
+    flavour only decides what the names in it mean.
+    """
+    ns = dict(globals())
+    ns.update(bind)
+    here = _rebind.__code__.co_filename
+    for name, f in list(ns.items()):
+        if isinstance(f, types.FunctionType) and f.__code__.co_filename == here and name not in bind:
+            g = types.FunctionType(f.__code__, ns, f.__name__, f.__defaults__, f.__closure__)
+            ns[name] = g if name in _UNWRAPPED else wrap(g)
+    return ns
+
+
 def compile_kernel():
-    """Import numba, bind the generated flows and compile the kernel (cached on disk)."""
+    """Import numba, bind the generated flows and compile the kernel (cached on disk).
+
+    Returns a dict: "serial" and "parallel" (the loops over starts), "numba" (the
+    module), "ns" (the compiled flavour's namespace: its ``_state`` evaluates a leg).
+    """
     with _LOCK:
         if _COMPILED:
             return _COMPILED
@@ -904,7 +1031,6 @@ def compile_kernel():
         from . import special
         from .generated import model_math as gm
 
-        g = globals()
         old = config.CACHE_DIR
         config.CACHE_DIR = _cache_dir()
         try:
@@ -924,18 +1050,152 @@ def compile_kernel():
                 return jit(types.FunctionType(_float_constants(f.__code__), mg, f.__name__,
                                               f.__defaults__))
 
-            for name, flow in _FLOWS.items():
-                g[name] = gen(flow)
-            for name in _CHAIN:
-                g[name] = jit(g[name])
-            g["_prange"] = numba.prange
-            _COMPILED["serial"] = jit(_loop_serial)
+            bind = {name: gen(flow) for name, flow in _FLOWS.items()}
+            bind["_prange"] = numba.prange
+            # numba resolves globals when it compiles (the first call), i.e. after binding.
+            ns = _rebind(jit, bind)
+            _COMPILED["serial"] = jit(ns["_loop_serial"])
             _COMPILED["parallel"] = numba.njit(cache=True, parallel=True, error_model="numpy")(
-                _loop_parallel)
+                ns["_loop_parallel"])
             _COMPILED["numba"] = numba
+            _COMPILED["ns"] = ns
         finally:
             config.CACHE_DIR = old
         return _COMPILED
+
+
+# --------------------------------------------------------------------------- flavours
+class _Lists:
+    """What the interpreted flavours use for ``np``: ``np.empty`` (the bisection stack of
+    :func:`_contact_general`) as a list, which holds any number type; ``np.zeros`` (P in
+    :func:`_params_vector`) as a list of ``zero`` (why: numpy float64 scalars would round
+    mpmath numbers, and are slower than Python floats).
+    """
+
+    def __init__(self, zero):
+        self.zero = zero
+
+    def empty(self, n):
+        return [self.zero] * n
+
+    def zeros(self, n):
+        return [self.zero] * n
+
+    def __getattr__(self, name):  # anything else the kernel may call: numpy's own
+        return getattr(np, name)
+
+
+class _MpMath:
+    """``math`` of the mpmath flavour: the functions the kernel calls, at mpmath precision."""
+
+    def __init__(self, mpmath):
+        for name in ("sqrt", "cos", "sin", "acos", "exp", "log", "floor", "ceil", "isfinite",
+                     "inf", "pi"):
+            setattr(self, name, getattr(mpmath, name))
+
+
+@dataclass
+class Flavour:
+    """One way to run the kernel: "compiled" (numba, float64), "python" (the same
+    functions interpreted on Python floats with the ``model_math`` flows, when numba is
+    missing) or "mpmath" (interpreted at ``prec`` bits with the ``model_mpmath`` flows:
+    the reference of the tests). ``ns`` holds its functions, ``num`` its number type."""
+
+    name: str
+    ns: dict
+    num: type
+    prec: int | None = None
+
+    def params(self, delta, eps, beta, kappa, r):
+        """P of this flavour: a float64 array (compiled) or a list of numbers."""
+        if self.name == "compiled":
+            return _params_vector(delta, eps, beta, kappa, r)
+        if self.name == "python":
+            return _params_vector(delta, eps, beta, kappa, r).tolist()
+        from .generated import model_mpmath as gmp
+
+        # _params_vector's own code on mpmath numbers (float → mpf in this namespace); the
+        # silent solution from the mpmath flows (its code imports model_math for them).
+        P = self.ns["_params_vector"](delta, eps, beta, kappa, r)
+        if kappa is not None:
+            d, e, k = P[P_D], P[P_E], P[P_K]
+            P[P_POFF] = gmp.silent_offset(d, k)
+            P[P_PAMP] = gmp.silent_amplitude(d, e, k)
+        return [self.num(x) for x in P]  # π (an mpmath constant) and the flags as numbers too
+
+    def state(self, regime, t, s, y, v, P):
+        """(y, y') at t + s on the leg of ``regime`` entered at t in (y, v) (:func:`_state`)."""
+        return self.ns["_state"](regime, t, s, y, v, P)
+
+
+_FLAVOURS: dict = {}
+
+
+def numba_available() -> bool:
+    """Whether numba (the optional extra ``gearrattle[fast]``) can be imported."""
+    import importlib.util
+
+    try:
+        return importlib.util.find_spec("numba") is not None
+    except (ImportError, ValueError):  # a stub in sys.modules, a broken install
+        return False
+
+
+def default_flavour() -> str:
+    """$GEARRATTLE_KERNEL (compiled | python) if set, else "compiled" when numba is
+    installed and "python" otherwise (numba is an optional extra)."""
+    from .errors import GearRattleError
+
+    env = os.environ.get("GEARRATTLE_KERNEL", "").strip().lower()
+    if env:
+        if env not in ("compiled", "python"):
+            raise GearRattleError(f"GEARRATTLE_KERNEL must be compiled or python, got {env!r}")
+        if env == "compiled" and not numba_available():
+            raise GearRattleError("GEARRATTLE_KERNEL=compiled needs numba (pip install numba)")
+        return env
+    return "compiled" if numba_available() else "python"
+
+
+def get_flavour(name: str | None = None) -> Flavour:
+    """The kernel flavour ``name`` (None: :func:`default_flavour`); "mpmath" at the
+    current ``mpmath.mp.prec``, with Halley's acceptance 2^−(prec/3+2) and ulp 2^−prec."""
+    name = default_flavour() if name is None else name
+    key = name
+    if name == "mpmath":
+        import mpmath
+
+        key = (name, mpmath.mp.prec)
+    with _LOCK:
+        fl = _FLAVOURS.get(key)
+    if fl is not None:
+        return fl
+    if name == "compiled":
+        fl = Flavour("compiled", compile_kernel()["ns"], float)
+    elif name == "python":
+        from .generated import model_math as gm
+
+        bind = {k: getattr(gm, f) for k, f in _FLOWS.items()}
+        bind.update(np=_Lists(0.0), _prange=range, _record=_record_rows,
+                    _record_leg=_record_leg_rows)
+        fl = Flavour("python", _rebind(lambda f: f, bind), float)
+    elif name == "mpmath":
+        import mpmath
+
+        from .generated import model_mpmath as gmp
+
+        prec = mpmath.mp.prec
+        bind = {k: getattr(gmp, f) for k, f in _FLOWS.items()}
+        bind.update(math=_MpMath(mpmath), np=_Lists(mpmath.mpf(0)), float=mpmath.mpf,
+                    _prange=range, _record=_record_rows, _record_leg=_record_leg_rows, _ACCEPT=mpmath.mpf(2) ** (-(prec // 3) - 2),
+                    _ULP=mpmath.mpf(2) ** -prec)
+        fl = Flavour("mpmath", _rebind(lambda f: f, bind), mpmath.mpf, prec)
+    else:
+        from .errors import GearRattleError
+
+        raise GearRattleError(f"kernel flavour must be compiled, python or mpmath, got {name!r}")
+    with _LOCK:
+        _FLAVOURS[key] = fl
+    return fl
 
 
 # --------------------------------------------------------------------------- driver
@@ -950,7 +1210,10 @@ class KernelResult:
     ``k_lo`` (n,); ``jacobian`` (n, 2, 2) normalised product of flow Jacobians and
     saltations, the true product being exp(``jacobian_log``)·``jacobian``; ``events``:
     the first events per trajectory as (time, code, velocity) arrays, code = 2·kind +
-    (0 at +β, 1 at −β), and ``n_recorded`` (n,) events in all.
+    (0 at +β, 1 at −β), and ``n_events_total`` (n,) events in all; ``legs``: the first
+    legs per trajectory, ``leg_f`` (n, L, 3) the entry (t, y, y') with t the fraction of
+    the time, ``leg_i`` (n, L, 2) its integer base and regime, and ``n_legs`` (n,) legs in
+    all. In the mpmath flavour the number arrays hold mpmath numbers (dtype object).
     """
 
     final: np.ndarray
@@ -965,6 +1228,12 @@ class KernelResult:
     event_code: np.ndarray
     event_velocity: np.ndarray
     n_events_total: np.ndarray
+    leg_f: np.ndarray | None = None
+    leg_i: np.ndarray | None = None
+    n_legs: np.ndarray | None = None
+    flavour: str = "compiled"
+    #: P, the flavour's parameter vector the run used (what Flavour.state needs).
+    P: object = None
 
     @property
     def n_boundary_events(self) -> np.ndarray:
@@ -980,6 +1249,14 @@ class KernelResult:
         return [(float(self.event_time[i, j]), KINDS[int(self.event_code[i, j]) // 2],
                  1 if int(self.event_code[i, j]) % 2 == 0 else -1, float(self.event_velocity[i, j]))
                 for j in range(n)]
+
+    def legs(self, i: int) -> list:
+        """Recorded legs of trajectory i as (start time, regime, y, y', base, t), as
+        simulate() lists them: start time = base + t, base an integer, t ∈ [0, 1)."""
+        n = min(int(self.n_legs[i]), self.leg_f.shape[1])
+        f = self.leg_f[i, :n].tolist()
+        b = self.leg_i[i, :n].tolist()
+        return [(bb + tt, rr, yy, vv, bb, tt) for (tt, yy, vv), (bb, rr) in zip(f, b)]
 
     def lyapunov(self, periods) -> np.ndarray:
         """Largest Lyapunov exponent per period: log ‖Π J‖ / T (2-norm); −∞ after sticking."""
@@ -1022,25 +1299,31 @@ def _params_vector(delta, eps, beta, kappa, r):
 def run_kernel(delta: float = FIG17["delta"], eps: float = FIG17["eps"], beta: float = FIG17["beta"],
                kappa: float | None = FIG17["kappa"], y0=(0.0,), v0=None, t0=0.0,
                periods: float = 200, r: float = 1.0, *, strobe: int = 0, strobe_from=None,
-               jacobian: bool = False, events: int = 0, max_events: int = 10_000_000,
-               parallel: bool | None = None, threads: int | None = None) -> KernelResult:
-    """Advance every start (t0, y0, v0) for ``periods`` periods with the compiled kernel.
+               jacobian: bool = False, events: int = 0, legs: int = 0,
+               max_events: int = 10_000_000, parallel: bool | None = None,
+               threads: int | None = None, flavour: str | None = None,
+               trim: bool = False) -> KernelResult:
+    """Advance every start (t0, y0, v0) for ``periods`` periods with the event kernel.
 
     ``y0``, ``v0``, ``t0`` broadcast to one shape (v0 defaults to 2πδ, the Fig. 17
     start). ``strobe``: the number of stroboscopic samples kept per trajectory, at the
     integers k = ``strobe_from``, … (default: the last ``strobe`` integers up to the end).
     ``jacobian``: record the Jacobian product (for :meth:`KernelResult.lyapunov`).
-    ``events``: how many events to record per trajectory (their counts are kept anyway).
-    ``parallel`` (default: more than one start) spreads the starts over ``threads``
-    threads (default: numba's, i.e. the cores).
+    ``events``, ``legs``: how many events and legs to record per trajectory (the counts
+    are kept anyway). ``parallel`` (default: more than one start) spreads the starts over
+    ``threads`` threads (default: numba's, i.e. the cores). ``flavour``: "compiled",
+    "python" or "mpmath" (at the caller's mpmath precision); default
+    :func:`default_flavour`. The interpreted flavours run the starts one after another;
+    with ``trim`` their event and leg arrays are only as wide as the longest record (then
+    ``events``, ``legs`` are mere caps: nothing is allocated ahead, as simulate() needs).
     """
-    # One validator for every entry point (the scalar engine's).
-    from .simulation import _validate
     from .errors import GearRattleError
+    from .params import _validate  # one validator for every entry point
 
-    y0 = np.atleast_1d(np.asarray(y0, dtype=float))
     if v0 is None:
         v0 = 2 * math.pi * float(delta)
+    raw = (y0, v0, t0)  # the mpmath flavour starts from these numbers, not their float64
+    y0 = np.atleast_1d(np.asarray(y0, dtype=float))
     y0, v0, t0a = (np.array(a, dtype=float).ravel()
                    for a in np.broadcast_arrays(y0, np.asarray(v0, dtype=float),
                                                 np.asarray(t0, dtype=float)))
@@ -1052,44 +1335,85 @@ def run_kernel(delta: float = FIG17["delta"], eps: float = FIG17["eps"], beta: f
     i_lo, i_hi = int(np.argmin(y0)), int(np.argmax(y0))
     for j in {0, i_lo, i_hi, int(np.argmax(np.abs(t0a)))}:
         _validate(delta, eps, beta, kappa, y0[j], v0[j], t0a[j], periods, r)
-    strobe = int(strobe)
-    events = int(events)
-    if strobe < 0 or events < 0:
-        raise GearRattleError(f"strobe and events must be counts >= 0, got {strobe}, {events}")
-    P = _params_vector(delta, eps, beta, kappa, r)
+    strobe, events, legs = int(strobe), int(events), int(legs)
+    if strobe < 0 or events < 0 or legs < 0:
+        raise GearRattleError(f"strobe, events and legs must be counts >= 0, got {strobe}, "
+                              f"{events}, {legs}")
+    fl = get_flavour(flavour)
+    P = fl.params(delta, eps, beta, kappa, r)
     t_end = t0a + float(periods)
     if strobe_from is None:
         k_lo = np.floor(t_end).astype(np.int64) - (strobe - 1)
     else:
         k_lo = np.broadcast_to(np.asarray(strobe_from, dtype=np.int64), (n,)).copy()
-    ks = compile_kernel()
-    st = np.full((n, strobe, 2), np.nan)
-    final = np.empty((n, 3))
+    # Numbers of the flavour: float64 arrays compiled; Python floats (lists) interpreted,
+    # mpmath numbers in object arrays (the end time summed at the working precision).
+    num = fl.num
+    obj = fl.name == "mpmath"
+    dt = object if obj else float
+    if fl.name != "compiled":
+        if obj:
+            y0, v0, t0l = ([num(x) for x in np.array(a, dtype=object).ravel()]
+                           for a in np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, dtype=object))
+                                                          for a in raw)))
+        else:
+            y0, v0, t0l = (a.tolist() for a in (y0, v0, t0a))
+        k_lo_l = [int(k) for k in k_lo.tolist()]
+        t_end_l = [a + num(periods) for a in t0l]
+    st = np.full((n, strobe, 2), num("nan") if obj else np.nan, dtype=dt)
+    final = np.zeros((n, 3), dtype=dt)
     counts = np.zeros((n, len(COUNT_COLUMNS)), dtype=np.int64)
     status = np.zeros(n, dtype=np.int64)
     perm = np.zeros(n, dtype=np.bool_)
-    jac = np.zeros((n, 4) if jacobian else (1, 4))
-    jlog = np.zeros(n if jacobian else 1)
-    ev_t = np.zeros((n, events))
-    ev_code = np.zeros((n, events), dtype=np.int8)
-    ev_v = np.zeros((n, events))
-    ev_n = np.zeros(n, dtype=np.int64)
-    if parallel is None:
-        parallel = n > 1
-    args = (P, t0a, y0, v0, t_end, int(max_events), k_lo, st, final, counts, status, perm,
-            bool(jacobian), jac, jlog, ev_t, ev_code, ev_v, ev_n)
-    if parallel:
-        nb = ks["numba"]
-        old = nb.get_num_threads()
-        if threads is not None:
-            nb.set_num_threads(max(1, min(int(threads), nb.config.NUMBA_NUM_THREADS)))
-        try:
-            ks["parallel"](*args)
-        finally:
-            nb.set_num_threads(old)
+    jac = np.zeros((n, 4) if jacobian else (1, 4), dtype=dt)
+    jlog = np.zeros(n if jacobian else 1, dtype=dt)
+    head = (st, final, counts, status, perm, bool(jacobian), jac, jlog)
+    if fl.name != "compiled":
+        # Interpreted: events and legs as rows of lists, then into arrays as long as the
+        # longest record (``events``, ``legs`` are caps here, nothing is allocated ahead).
+        evr, lgr, ev_n, lg_n = _Rows(n, events), _Rows(n, legs), [0] * n, [0] * n
+        fl.ns["_loop_serial"](P, t0l, y0, v0, t_end_l, int(max_events), k_lo_l, *head,
+                              evr, None, None, ev_n, lgr, None, lg_n)
+        ev_n, lg_n = np.array(ev_n, dtype=np.int64), np.array(lg_n, dtype=np.int64)
+        me = max(len(r) for r in evr.rows) if trim else events
+        ml = max(len(r) for r in lgr.rows) if trim else legs
+        ev_t, ev_v = np.zeros((n, me), dtype=dt), np.zeros((n, me), dtype=dt)
+        ev_code = np.zeros((n, me), dtype=np.int8)
+        lg_f, lg_i = np.zeros((n, ml, 3), dtype=dt), np.zeros((n, ml, 2), dtype=np.int64)
+        for i, (er, lr) in enumerate(zip(evr.rows, lgr.rows)):
+            if er:
+                a, c, b = zip(*er)
+                ev_t[i, :len(er)], ev_code[i, :len(er)], ev_v[i, :len(er)] = a, c, b
+            if lr:
+                lt, ly, lv, lb, lreg = zip(*lr)
+                lg_f[i, :len(lr), 0], lg_f[i, :len(lr), 1], lg_f[i, :len(lr), 2] = lt, ly, lv
+                lg_i[i, :len(lr), 0], lg_i[i, :len(lr), 1] = lb, lreg
     else:
-        ks["serial"](*args)
+        ev_t = np.zeros((n, events))
+        ev_code = np.zeros((n, events), dtype=np.int8)
+        ev_v = np.zeros((n, events))
+        ev_n = np.zeros(n, dtype=np.int64)
+        lg_f = np.zeros((n, legs, 3))
+        lg_i = np.zeros((n, legs, 2), dtype=np.int64)
+        lg_n = np.zeros(n, dtype=np.int64)
+        outs = (*head, ev_t, ev_code, ev_v, ev_n, lg_f, lg_i, lg_n)
+        ks = compile_kernel()
+        if parallel is None:
+            parallel = n > 1
+        args = (P, t0a, y0, v0, t_end, int(max_events), k_lo, *outs)
+        if parallel:
+            nb = ks["numba"]
+            old = nb.get_num_threads()
+            if threads is not None:
+                nb.set_num_threads(max(1, min(int(threads), nb.config.NUMBA_NUM_THREADS)))
+            try:
+                ks["parallel"](*args)
+            finally:
+                nb.set_num_threads(old)
+        else:
+            ks["serial"](*args)
     return KernelResult(final=final, status=status, permanent=perm, counts=counts, strobe=st,
                         k_lo=k_lo, jacobian=jac.reshape(-1, 2, 2) if jacobian else None,
                         jacobian_log=jlog if jacobian else None, event_time=ev_t,
-                        event_code=ev_code, event_velocity=ev_v, n_events_total=ev_n)
+                        event_code=ev_code, event_velocity=ev_v, n_events_total=ev_n,
+                        leg_f=lg_f, leg_i=lg_i, n_legs=lg_n, flavour=fl.name, P=P)

@@ -90,6 +90,71 @@ class Params:
         return asdict(self)
 
 
+# -- the one validator of a run of eq. (14): simulate(), the kernel, the batch ------------
+def _check_positive_finite(name, x, rng="(0, ∞)"):
+    # One validator for the whole package (params.positive); the range text is ours.
+    try:
+        return positive(name, x)
+    except GearRattleError:
+        raise GearRattleError(f"{name} must be a finite number in {rng}, got {x!r}") from None
+
+
+#: The one range of ``periods`` (every entry point, and the CLI's --periods).
+PERIODS_MAX = 1e7
+#: Start times are limited to |t0| ≤ T0_MAX. Why: the forcing has period 1, so t0 only
+#: sets its phase, and a float64 time keeps that phase to ulp(t0): 1.9e-9 of a period at
+#: 1e7 (and at the end of the longest run, t0 + PERIODS_MAX), but 1.5e4 periods at 1e20.
+T0_MAX = 1e7
+T0_WHY = ("the forcing has period 1, so t0 only sets its phase, and float64 time resolves "
+          "that phase to ulp(t0) (2e-9 of a period at 1e7; none left at 1e16): give t0 modulo 1")
+
+
+def _validate(delta, eps, beta, kappa, y0, v0, t0, periods, r):
+    """GearRattleError naming the first bad argument of a run of eq. (14) and its range."""
+    _check_positive_finite("delta", delta)
+    try:
+        ef = float(eps)
+    except (TypeError, ValueError):
+        raise GearRattleError(f"eps must be a finite number >= 0, got {eps!r}") from None
+    if not math.isfinite(ef) or ef < 0:
+        raise GearRattleError(f"eps must be a finite number >= 0, got {eps!r}")
+    _check_positive_finite("beta", beta)
+    if kappa is not None:
+        kf = _check_positive_finite("kappa", kappa, "(δ²/8, ∞) or None for the impacting model")
+        if 8 * kf <= float(delta) ** 2:
+            raise GearRattleError(
+                f"kappa must exceed delta**2/8 = {float(delta)**2/8:g} (underdamped contact, "
+                f"eq. 29), got {kappa!r}")
+    for name, x in (("y0", y0), ("v0", v0), ("t0", t0)):
+        try:
+            xf = float(x)
+        except (TypeError, ValueError):
+            raise GearRattleError(f"{name} must be a finite number, got {x!r}") from None
+        if not math.isfinite(xf):
+            raise GearRattleError(f"{name} must be a finite number, got {x!r}")
+    if abs(float(t0)) > T0_MAX:
+        raise GearRattleError(f"t0 must be a finite number in [-1e7, 1e7], got {t0!r}: {T0_WHY}")
+    try:
+        pf = float(periods)
+    except (TypeError, ValueError):
+        raise GearRattleError(f"periods must be a number in (0, 1e7], got {periods!r}") from None
+    if not math.isfinite(pf) or pf <= 0 or pf > PERIODS_MAX:
+        raise GearRattleError(f"periods must be a number in (0, 1e7], got {periods!r}")
+    try:
+        rf = float(r)
+    except (TypeError, ValueError):
+        raise GearRattleError(f"r must be a restitution coefficient in (0, 1], got {r!r}") from None
+    if not (0 < rf <= 1):
+        raise GearRattleError(f"r must be a restitution coefficient in (0, 1], got {r!r}")
+    if kappa is not None and rf != 1:
+        raise GearRattleError(f"r (restitution) applies to the impacting model only (kappa=None); the "
+                              f"PWL contact model (kappa = {kappa!r}) has none, got r={r!r}")
+    if kappa is None and abs(float(y0)) > float(beta):
+        raise GearRattleError(
+            f"y0 must lie in [-beta, beta] = [{-float(beta):g}, {float(beta):g}] for the "
+            f"impacting model (kappa=None), got {y0!r}")
+
+
 # The physical converter (eqs. 2-3, 9, 13) lives in design.py, with the engineering units.
 def from_physical(**kw) -> dict:
     """See :func:`gearrattle.design.from_physical` (moved there)."""
