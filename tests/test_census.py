@@ -1,11 +1,15 @@
-"""Attractor census and basins (census.py, executor.py, store.py; issue 11 items 1, 2, 5).
+"""Attractor census and basins (census.py, executor.py, store.py; issue 11 items 1, 2, 5, 6).
 
 Key verified results: at δ = 1e-2, ε = 2e-2, β = 0.12 (impacting model) a small grid of
-starts reaches at least two coexisting stable rattling orbits; each attractor's exact
-orbit (engine refinement) returns to its strobe point after m periods of the exact
-simulator; a sweep interrupted after some chunks and run again recomputes none of them
-and gives the same labels; in-process, two local processes and a Dask local cluster
-give identical labels.
+starts reaches at least two coexisting stable rattling orbits; at δ = 2e-3, ε = 0.02,
+β = 0.12, r = 0.8 three attractors coexist (silent, P(1,1,0), P(2,1,0)) and every start
+of a small grid is decided; each attractor's exact orbit (engine refinement) returns to
+its strobe point after m periods of the exact simulator; at δ = 1e-2, ε = 0.3, r = 0.95
+the starts settle on a chaotic attractor (largest Lyapunov exponent clearly > 0); the
+compiled kernel, the interpreted kernel and the one-period batch back end give identical
+labels (also at a forcing phase t0 ≠ 0); a sweep interrupted after some chunks and run
+again recomputes none of them and gives the same labels; in-process, two local processes
+and a Dask local cluster give identical labels.
 """
 
 import math
@@ -16,17 +20,20 @@ import pytest
 pytest.importorskip("xarray")
 pytest.importorskip("zarr")
 
-from gearrattle.census import basins, wilson  # noqa: E402
+from gearrattle.census import basins, census_chunk, grid_starts, wilson  # noqa: E402
 from gearrattle.params import Params  # noqa: E402
 from gearrattle.simulation import simulate  # noqa: E402
 
 P = Params(1e-2, 2e-2, 0.12, None)
 KW = dict(grid=(8, 8), y_range=(-0.12, 0.12), v_range=(-0.25, 0.25), periods=1200, m_max=12, rows_per_chunk=2)
+#: Three coexisting attractors at δ = 2e-3 (bench/bench_basins.py, docs/basins.md).
+P3, R3 = Params(2e-3, 0.02, 0.12, None), 0.8
 
 
 def _run(tmp_path, name, **kw):
-    return basins(P, KW["grid"], KW["y_range"], KW["v_range"], store=str(tmp_path / name), periods=KW["periods"],
-                  m_max=KW["m_max"], rows_per_chunk=KW["rows_per_chunk"], **kw)
+    """The sweep of the kill-and-resume and executor tests: the fast δ = 2e-3, r = 0.8 case."""
+    return basins(P3, KW["grid"], KW["y_range"], KW["v_range"], r=R3, store=str(tmp_path / name), m_max=KW["m_max"],
+                  rows_per_chunk=KW["rows_per_chunk"], **kw)
 
 
 @pytest.fixture(scope="module")
@@ -34,18 +41,29 @@ def reference(tmp_path_factory):
     return _run(tmp_path_factory.mktemp("census"), "ref.zarr")
 
 
-def test_coexisting_attractors_with_exact_orbits(reference):
-    res = reference
+@pytest.fixture(scope="module")
+def elastic(tmp_path_factory):
+    """δ = 1e-2, r = 1: slow transients (contraction e^(−δ/2) per period)."""
+    return basins(P, KW["grid"], KW["y_range"], KW["v_range"], store=str(tmp_path_factory.mktemp("el") / "el.zarr"),
+                  periods=KW["periods"], m_max=KW["m_max"], rows_per_chunk=8)
+
+
+def _check_orbits(res, p, r):
     periodic = [(n, a) for n, a in zip(res["names"], res["attractors"]) if a.get("orbit")]
-    assert len(periodic) >= 2, res["fractions"]
     for name, a in periodic:
         orb = a["orbit"]
         assert orb["stable"] and orb["verified"]
         m, t0 = orb["period"], orb["t0"]
         y, v = orb["strobe"]
-        tr = simulate(P.delta, P.eps, P.beta, None, y0=y, v0=v, t0=t0, periods=m)
-        assert abs(float(tr.final[1]) - y) <= 1e-9 * P.beta, name
-        assert abs(float(tr.final[2]) - v) <= 1e-9 * max(abs(v), P.beta), name
+        tr = simulate(p.delta, p.eps, p.beta, None, y0=y, v0=v, t0=t0, periods=m, r=r)
+        assert abs(float(tr.final[1]) - y) <= 1e-9 * p.beta, name
+        assert abs(float(tr.final[2]) - v) <= 1e-9 * max(abs(v), p.beta), name
+    return periodic
+
+
+def test_coexisting_attractors_with_exact_orbits(elastic):
+    res = elastic
+    assert len(_check_orbits(res, P, 1.0)) >= 2, res["fractions"]
     lab = res["labels"]
     assert lab.dims == ("y", "v") and lab.shape == (8, 8)
     n = lab.size
@@ -54,6 +72,67 @@ def test_coexisting_attractors_with_exact_orbits(reference):
     assert math.isclose(sum(res["fractions"].values()) + res["undecided"] / n, 1.0)
     for name, (lo, hi) in res["intervals"].items():
         assert lo <= res["fractions"][name] <= hi
+
+
+def _three(path, **kw):
+    return basins(P3, (12, 12), (-0.12, 0.12), (-0.25, 0.25), r=R3, store=str(path), m_max=12, seed_grid=5,
+                  rows_per_chunk=4, **kw)
+
+
+@pytest.fixture(scope="module")
+def three(tmp_path_factory):
+    return _three(tmp_path_factory.mktemp("three") / "b3.zarr")
+
+
+def test_three_attractors_at_small_damping(three):
+    """δ = 2e-3: silent + P(1,1,0) + P(2,1,0), all starts decided; the seeding census of a
+    subgrid (seed_grid) hands its attractors to the chunks."""
+    res = three
+    types = sorted(a["type"] for a in res["attractors"])
+    assert types == ["P(1,1,0)", "P(2,1,0)", "silent"], res["fractions"]
+    assert len(_check_orbits(res, P3, R3)) == 2
+    assert res["undecided"] == 0
+    assert all(0.05 < f < 0.8 for f in res["fractions"].values()), res["fractions"]
+
+
+def test_chaotic_attractor_is_labelled_chaotic():
+    p = Params(1e-2, 0.3, 0.12, None)
+    _, _, Y, V = grid_starts(3, 3, (-0.12, 0.12), (-0.2, 0.2))
+    spec = dict(delta=p.delta, eps=p.eps, beta=p.beta, kappa=None, r=0.95, t0=0.0, periods=700, m_max=8)
+    out = census_chunk(spec, Y, V)
+    chaos = [j for j, a in enumerate(out["attractors"]) if a["type"] == "chaotic"]
+    assert len(chaos) == 1
+    a = out["attractors"][chaos[0]]
+    assert a["lyapunov"] - 3 * a["lyapunov_se"] > 0.1
+    assert np.sum(out["code"] == chaos[0]) >= 7, out["code"]
+
+
+@pytest.mark.parametrize("t0", [0.0, 0.25])
+def test_backends_give_identical_labels(t0):
+    """Compiled kernel (many periods per call), the interpreted kernel, and simulate_batch
+    one period per call: the same labels and attractors."""
+    _, _, Y, V = grid_starts(5, 4, (-0.12, 0.12), (-0.25, 0.25))
+    spec = dict(delta=P3.delta, eps=P3.eps, beta=P3.beta, kappa=None, r=R3, t0=t0, periods=400, m_max=6)
+    outs = {be: census_chunk({**spec, "backend": be}, Y, V) for be in ("kernel", "python", "batch")}
+    ref = outs["kernel"]
+    assert np.all(ref["code"] >= 0)
+    for be, out in outs.items():
+        np.testing.assert_array_equal(out["code"], ref["code"], err_msg=be)
+        assert [a["type"] for a in out["attractors"]] == [a["type"] for a in ref["attractors"]], be
+    assert len({a["type"] for a in ref["attractors"]}) >= 2
+    # The sampled contraction bound, checked: every captured start, run on, converges to
+    # its orbit's strobe points.
+    from gearrattle.census import HOW, Attractor, _distance
+    cap = np.nonzero(ref["how"] == HOW["captured"])[0]
+    assert cap.size
+    for i in cap:
+        a = Attractor.from_dict(ref["attractors"][ref["code"][i]])
+        t = t0 + ref["periods"][i] + 200 * a.m
+        tr = simulate(P3.delta, P3.eps, P3.beta, None, y0=ref["final"][i, 0], v0=ref["final"][i, 1],
+                      t0=t0 + ref["periods"][i], periods=200 * a.m, r=R3)
+        assert float(tr.final[0]) == pytest.approx(t)
+        X = np.array([[float(tr.final[1]), float(tr.final[2])]])
+        assert _distance(a, X, np.array([P3.beta, 2 * math.pi * P3.beta]))[0] < 1e-9
 
 
 def test_wilson_interval():
@@ -87,8 +166,8 @@ def test_kill_and_resume(tmp_path, reference):
 def test_store_of_another_sweep_is_refused(tmp_path, reference):
     from gearrattle.errors import GearRattleError
     with pytest.raises(GearRattleError, match="another sweep"):
-        basins(P, (4, 4), KW["y_range"], KW["v_range"], store=reference["store"], periods=KW["periods"],
-               m_max=KW["m_max"], rows_per_chunk=KW["rows_per_chunk"])
+        basins(P3, (4, 4), KW["y_range"], KW["v_range"], r=R3, store=reference["store"], m_max=KW["m_max"],
+               rows_per_chunk=KW["rows_per_chunk"])
 
 
 def test_processes_and_dask_give_identical_labels(tmp_path, reference):
@@ -98,3 +177,26 @@ def test_processes_and_dask_give_identical_labels(tmp_path, reference):
     dsk = _run(tmp_path, "dask.zarr", workers=2, scheduler="local")
     np.testing.assert_array_equal(dsk["labels"].values, reference["labels"].values)
     assert pool["names"] == dsk["names"] == reference["names"]
+
+
+def test_resume_reuses_the_seed_attractors(tmp_path, three):
+    """A sweep stopped after its first chunk kept the seeding census's attractors; the
+    rerun reads them back (no new seeding) and ends with the labels of an unbroken run."""
+    import os
+
+    class Stop(Exception):
+        pass
+
+    def stop(key):
+        raise Stop
+
+    path = tmp_path / "seeded.zarr"
+    with pytest.raises(Stop):
+        _three(path, on_chunk=stop)
+    side = path / ".gearrattle" / "side-seed-attractors.json"
+    assert side.exists()
+    stamp = os.stat(side).st_mtime_ns
+    res = _three(path)
+    assert res["computed"] == res["chunks"] - 1 and os.stat(side).st_mtime_ns == stamp
+    np.testing.assert_array_equal(res["labels"].values, three["labels"].values)
+    assert res["names"] == three["names"]

@@ -1,44 +1,50 @@
 """Attractor census: which attractor each start of eq. (14) settles on (issue 11, items 1-2).
 
 A set of starts (a grid over (y, y') at the forcing phase t0, or seeded random draws) is
-advanced by the batch back end one forcing period at a time, so that every trajectory
-leaves its stroboscopic samples X_k = (y, y')(t0 + k). Each start gets one verdict:
+advanced by a back end (:data:`BACKENDS`; by default the compiled event kernel,
+:func:`gearrattle.kernel.run_kernel`, ``_CHECK_EVERY`` periods per call), so that every
+trajectory leaves its stroboscopic samples X_k = (y, y')(t0 + k) and its events per
+period. Each start gets one verdict:
 
 * **silent** — permanent contact at +β (PWL: in contact, y > β, no event over the whole
-  sample window; impacting model, r < 1: stuck on +β);
+  sample window; impacting model, r < 1: stuck on +β over the window);
 * **a periodic orbit** — the strobe repeats with period m ≤ ``m_max``. The first
-  trajectory of a chunk that comes near a period-m cycle (strobe residual below
-  ``CANDIDATE_TOL``) seeds the engine (:func:`gearrattle.engine.refine`): the exact orbit,
-  its type and multipliers, once per distinct attractor, matched afterwards by strobe
-  state. A trajectory is labelled there when its residual is below ``rtol``, or earlier,
-  when it enters the orbit's *contraction neighbourhood* (below);
-* **non-periodic** — neither, after the budget of periods, and far from every period
-  (best residual above ``CANDIDATE_TOL``): its largest Lyapunov exponent, from the product
-  of flow Jacobians and impact saltation matrices (eqs. 45-52) along the trajectory, says
-  "chaotic" when clearly positive (more than three standard errors above 0);
+  trajectory of a chunk that comes near a period-m cycle no known attractor explains
+  (strobe residual below ``CANDIDATE_TOL``) seeds the engine
+  (:func:`gearrattle.engine.refine`, at the cycle's prime period): the exact orbit, its
+  type and multipliers, once per distinct attractor, matched afterwards by strobe state.
+  A trajectory is labelled there when its residual is below ``rtol`` (with at least one
+  event and the same event counts over two cycles), or earlier, at the first sample that
+  enters the orbit's *contraction neighbourhood* (below);
+* **chaotic** — far from every period (best residual above ``CANDIDATE_TOL``) after
+  ``SETTLE_DAMPING_TIMES`` damping times 2/δ, and its largest Lyapunov exponent, from
+  the kernel's product of flow Jacobians and impact saltation matrices (eqs. 45-52)
+  along the trajectory (Benettin, block means), more than three standard errors above 0;
 * **undecided** — anything else (the periods run are recorded per start).
 
-Contraction neighbourhood (why early labelling is sound). Let X* be a strobe point of a
-stable period-m orbit, J = DP^m(X*) its strobe-map Jacobian (exact: the product of the
-generated flow Jacobians and saltations over the m periods from X*), and V the real
-Jordan basis of J (eigenvectors; real and imaginary parts for a complex pair). In the
-coordinates w = V⁻¹(X − X*) the linear part is diag(λ₁, λ₂) or ρ·rotation, so its
-2-norm is ρ = max|λ| < 1, and P^m(X) − X* = J(X − X*) + R(X) with ‖V⁻¹R‖ ≤ K‖w‖² on the
-ball where the itinerary does not change (the flows are analytic and the impacts
-transversal there). Then ‖w_{k+1}‖ ≤ (ρ + K‖w_k‖)‖w_k‖, which for ‖w_k‖ ≤ r* =
-(1 − ρ)/(2K) is at most ((1 + ρ)/2)‖w_k‖: the ball is mapped into itself and every
-start in it converges to X*. K is measured, not interval-proven: the second-order
-remainder is sampled on a circle of radius h in w (8 directions, h = ``_PROBE``) and
-multiplied by ``_K_SAFETY``; r* is capped at h, and set to 0 (no early labelling) if
-any probe changes the orbit's impact counts (the ball would cross a grazing).
-``certify.py`` is the place for an interval version.
+Contraction neighbourhood (why early labelling is sound, given K). Let X* be a strobe
+point of a stable period-m orbit, J = DP^m(X*) its strobe-map Jacobian (exact: the
+product of the generated flow Jacobians and saltations over the m periods from X*), and
+V the real Jordan basis of J (eigenvectors; real and imaginary parts for a complex
+pair). In the coordinates w = V⁻¹(X − X*) the linear part L is diag(λ₁, λ₂) or
+ρ·rotation, so its 2-norm is ρ = max|λ| < 1, and P^m(X) − X* = J(X − X*) + R(X) with
+‖V⁻¹R‖ ≤ K‖w‖² on the ball where the itinerary does not change (the flows are analytic
+and the impacts transversal there). Then ‖w_{k+1}‖ ≤ (ρ + K‖w_k‖)‖w_k‖, which for
+‖w_k‖ ≤ r* = (1 − ρ)/(2K) is at most ((1 + ρ)/2)‖w_k‖: the ball is mapped into itself
+and every start in it converges to X*. **K is sampled, not proven**: the remainder is
+measured in ``_PROBE_DIRECTIONS`` directions at the radii h and h/2 in w (h =
+``_PROBE``; one kernel call), must scale like ‖w‖² between them, and is multiplied by
+``_K_SAFETY``; r* is capped at h, and set to 0 (no early labelling) if any probe changes
+the orbit's event counts (the ball would cross a grazing) or the scaling test fails.
+An interval version (the remainder over the whole ball in arb, as certify.py evaluates
+the gluing equations) is not done. tests/test_census.py checks that captured starts,
+run on, do converge to their orbit.
 
-A start on a wall moving outward (impacting model) impacts at once: y' → −r y'.
-Chunks are independent (each discovers and refines its own attractors), so the labels
-do not depend on how chunks are scheduled; :func:`merge` names the attractors of all
-chunks in chunk order. The batch back end is one function, :data:`BACKENDS`
-(``simulate_batch`` today; the compiled kernel of issue 11 item 6 can be registered
-there without touching the census).
+A start on a wall moving outward (impacting model) impacts at once: y' → −r y'; a start
+resting on a wall with the drive pushing into it is stuck there (:func:`_nudge`).
+Chunks are independent (each discovers and refines its own attractors, after those it is
+given in ``spec["attractors"]``), so the labels do not depend on how chunks are
+scheduled; :func:`merge` names the attractors of all chunks in chunk order.
 """
 
 from __future__ import annotations
@@ -58,7 +64,10 @@ __all__ = ["census_chunk", "merge", "wilson", "grid_starts", "random_starts", "A
 CANDIDATE_TOL = 1e-3
 #: Radius (in the eigen-coordinates w) at which the second-order remainder is probed.
 _PROBE = 1e-3
-#: Factor on the sampled remainder constant K (why: 8 directions sample a circle).
+#: Directions in which the remainder is sampled, at radii h and h/2.
+_PROBE_DIRECTIONS = 16
+#: Factor on the sampled remainder constant K (why: finitely many directions and two radii
+#: sample the ball; K is measured, not proven).
 _K_SAFETY = 4.0
 #: Most boundary events per period-m cycle refined by the engine (why: its mpmath
 #: Newton on 2-4 unknowns per event grows like the cube of their number); a longer
@@ -68,6 +77,11 @@ _REFINE_EVENTS = 12
 _DIGITS = 20
 #: Periods between verdict checks (each is a few numpy reductions over the window).
 _CHECK_EVERY = 8
+#: Engine refinements one verdict check may start (why: bounds a check's cost; the
+#: other candidates wait for the next check, by when most are captured).
+_REFINES_PER_CHECK = 4
+#: Side of the subgrid whose census seeds a basin map's chunks with attractors (basins()).
+_SEED_GRID = 12
 #: Periods of the representative run for a Lyapunov exponent, and its blocks.
 _LYAP_PERIODS = 500
 _LYAP_BLOCKS = 10
@@ -76,13 +90,126 @@ _LYAP_BLOCKS = 10
 HOW = {"settled": 0, "captured": 1, "silent": 2, "non-periodic": 3, "undecided": 4}
 
 
-def _simulate_batch(*args, **kw):
+#: Outward speed given to a start resting on a wall with the drive pushing into it
+#: (impacting model): the kernel then impacts at once and sticks (its Zeno limit), which is
+#: the state the strobe sample (±β, 0) stands for. Why: a restart from (β, 0) as free
+#: flight would leave through the wall. The impact this costs is not counted (below).
+_NUDGE = 1e-300
+#: Cap on the events per period and row recorded in the first pass (memory: rows × E).
+_EVENTS_PER_PERIOD_MAX = 64.0
+#: Events per period at which a row stops, undecided (kernel status max_events). Why:
+#: with r = 1 a start bouncing down onto +β never sticks; its bounces shorten without
+#: end (their number grows like e^{δt}), a Zeno approach to the silent state.
+_EVENTS_PER_PERIOD_STOP = 10_000
+
+
+def _nudge(p: Params, t: float, y, v):
+    """Rows resting on a wall (|y| = β, y' = 0) pushed into it at t, and their nudged y'."""
+    if p.kappa is not None:
+        return np.zeros(y.size, dtype=bool), v
+    b = p.beta
+    side = np.sign(y)
+    F = 4 * math.pi * p.delta + p.eps * math.cos(2 * math.pi * t)
+    on = (np.abs(y) == b) & (v == 0) & (side * F > 0)
+    if on.any():
+        v = v.copy()
+        v[on] = side[on] * _NUDGE
+    return on, v
+
+
+def _advance_batch(p: Params, r: float, y, v, t: float, n: int, threads=None):
+    """The reference back end: :func:`gearrattle.batch.simulate_batch`, one period per call.
+
+    Returns S (rows, n, 2), the strobe states at t+1 … t+n; C (rows, n, 3), the events
+    per period (at +β, at −β: contact entries or impacts; all boundary events); and the
+    kernel status per row (0 ok)."""
     from .batch import simulate_batch
-    return simulate_batch(*args, **kw)
+    N = y.size
+    S = np.empty((N, n, 2))
+    C = np.zeros((N, n, 3), dtype=np.int64)
+    for q in range(n):
+        on, vv = _nudge(p, t + q, y, v)
+        res = simulate_batch(p.delta, p.eps, p.beta, p.kappa, y0=y, v0=vv, t0=t + q, periods=1, r=r)
+        y, v = res.y, res.v
+        S[:, q, 0], S[:, q, 1] = y, v
+        C[:, q, 0], C[:, q, 1], C[:, q, 2] = res.n_plus, res.n_minus, res.n_events
+        if on.any():  # the nudge's impact is not an event of the trajectory
+            C[on, q, 2] -= 1
+            C[on, q, 0] -= vv[on] > 0
+            C[on, q, 1] -= vv[on] < 0
+    return S, C, np.zeros(N, dtype=np.int64)
 
 
-#: name → batch function with the signature of :func:`gearrattle.batch.simulate_batch`.
-BACKENDS = {"batch": _simulate_batch}
+def _advance_kernel(flavour):
+    """A back end on :func:`gearrattle.kernel.run_kernel` (``flavour`` "compiled" or
+    "python"): n periods in one call when t is a whole number (the kernel's strobe samples
+    are taken at integer times), else one call per period; per-period event counts from
+    the recorded events' times and codes (code = 2·kind + side, kernel.KINDS), all in numpy."""
+
+    rate = [4.0]  # events per period and row to record (grows with the busy rows')
+
+    def advance(p: Params, r: float, y, v, t: float, n: int, threads=None):
+        if float(t) != math.floor(t):  # strobe phase not 0: one call per period, its final state
+            parts = []
+            for q in range(n):
+                parts.append(_one(p, r, y, v, t + q, 1, threads, True))
+                y, v = parts[-1][0][:, 0, 0].copy(), parts[-1][0][:, 0, 1].copy()
+            return (np.concatenate([a[0] for a in parts], axis=1), np.concatenate([a[1] for a in parts], axis=1),
+                    np.max([a[2] for a in parts], axis=0))
+        return _one(p, r, y, v, t, n, threads, False)
+
+    def _one(p, r, y, v, t, n, threads, from_final):
+        from .kernel import run_kernel
+        N = y.size
+        on, vv = _nudge(p, t, y, v)
+        # Room for the events of nearly all rows, from the rates met so far (a row with more
+        # runs again with room for all: the result never depends on E).
+        E = int(max(4, rate[0]) * n + 8)
+        kw = dict(periods=n, r=r, strobe=0 if from_final else n, strobe_from=None if from_final else int(t) + 1,
+                  flavour=flavour, threads=threads, max_events=int(_EVENTS_PER_PERIOD_STOP * n),
+                  parallel=N > 1 and flavour == "compiled" and threads != 1)
+        res = run_kernel(p.delta, p.eps, p.beta, p.kappa, y0=y, v0=vv, t0=float(t), events=E, **kw)
+        ne = res.n_events_total
+        rate[0] = min(max(rate[0], 1.25 * float(np.quantile(ne, 0.99)) / n), _EVENTS_PER_PERIOD_MAX)
+        C = _per_period(res.event_time, res.event_code, res.event_velocity, ne, on, t, n)
+        over = ne > E
+        if over.any():  # more events than recorded: run those rows again with room for all
+            r2 = run_kernel(p.delta, p.eps, p.beta, p.kappa, y0=y[over], v0=vv[over], t0=float(t),
+                            events=int(ne[over].max()), **kw)
+            C[over] = _per_period(r2.event_time, r2.event_code, r2.event_velocity, r2.n_events_total, on[over], t, n)
+            res.strobe[over], res.final[over], res.status[over] = r2.strobe, r2.final, r2.status
+        S = res.final[:, None, 1:].copy() if from_final else res.strobe
+        return S, C, res.status
+
+    return advance
+
+
+def _per_period(ev_t, ev_c, ev_v, ne, on, t, n):
+    """Events per period (rows, n, 3: at +β, at −β — impacts or contact entries — and all
+    boundary events) from the kernel's recorded events (code = 2·kind + side); rows with
+    more events than recorded are counted by the caller."""
+    N, E = ev_t.shape
+    valid = np.arange(E)[None, :] < np.minimum(ne, E)[:, None]
+    # The nudge's impact (at t, speed _NUDGE) is not an event of the trajectory.
+    valid &= ~(on[:, None] & (ev_t == t) & (np.abs(ev_v) <= 2 * _NUDGE) & (ev_c < 2))
+    q = np.clip(np.floor(ev_t - t).astype(np.int64), 0, n - 1)
+    cell = np.arange(N)[:, None] * n + q
+    C = np.zeros((N, n, 3), dtype=np.int64)
+    for col, sel in ((0, (ev_c == 0) | (ev_c == 2)), (1, (ev_c == 1) | (ev_c == 3)), (2, ev_c < 6)):
+        C[:, :, col] = np.bincount(cell[valid & sel], minlength=N * n).reshape(N, n)
+    return C
+
+
+def _default_backend() -> str:
+    from .kernel import numba_available
+    return "kernel" if numba_available() else "python"
+
+
+#: name → back end ``advance(params, r, y, v, t, n, threads)`` → (S, C, status), see
+#: :func:`_advance_batch`. "kernel": the compiled event kernel, many periods per call (the
+#: default when numba is installed); "python": the same kernel interpreted; "batch":
+#: simulate_batch one period per call (the reference of the first census).
+BACKENDS = {"kernel": _advance_kernel("compiled"), "python": _advance_kernel("python"), "batch": _advance_batch}
 
 
 # -- starts --------------------------------------------------------------------------------
@@ -209,13 +336,14 @@ class Attractor:
     def as_dict(self) -> dict:
         return {"type": self.type, "m": self.m, "points": self.points.tolist(), "orbit": self.orbit,
                 "stable": self.stable, "lyapunov": self.lyapunov, "lyapunov_se": self.lyapunov_se,
-                "radius": [float(x) for x in self.radius]}
+                "radius": [float(x) for x in self.radius], "frames": self.frames.tolist()}
 
     @classmethod
     def from_dict(cls, d):
         return cls(type=d["type"], m=d["m"], points=np.asarray(d["points"], dtype=float).reshape(-1, 2),
                    orbit=d["orbit"], stable=d["stable"], lyapunov=d["lyapunov"], lyapunov_se=d["lyapunov_se"],
-                   radius=np.asarray(d["radius"], dtype=float))
+                   radius=np.asarray(d["radius"], dtype=float),
+                   frames=np.asarray(d.get("frames") or np.zeros((0, 2, 2)), dtype=float).reshape(-1, 2, 2))
 
 
 class _Refiner:
@@ -251,6 +379,11 @@ class _Refiner:
         ph = float(orb.t0)
         tr = self._sim(ph, sy, sv, m)
         pts = np.array([[sy, sv]] + [list(tr.at(ph + k)) for k in range(1, m)], dtype=float)
+        # A cycle met as period m may be a shorter one run m/d times (a slowly rotating
+        # approach can make the m-residual the first small one): refine its prime period.
+        for d in range(1, m):
+            if m % d == 0 and np.max(np.abs(pts[d] - pts[0]) / self.scale) < 1e-9:
+                return self.attractor(t, y, v, d)
         a = Attractor(type=str(orb.type), m=m, points=pts, orbit=orb.as_json(), stable=bool(orb.stable))
         if not orb.stable:
             self.failed.append((m, np.array([y, v])))
@@ -261,6 +394,7 @@ class _Refiner:
 
     def _neighbourhoods(self, ph, pts, m):
         """r* and V⁻¹ (in scaled coordinates) at each strobe point (module docstring)."""
+        from .kernel import run_kernel
         S = np.diag(1 / self.scale)
         radii, frames = np.zeros(m), np.zeros((m, 2, 2))
         for k in range(m):
@@ -280,18 +414,27 @@ class _Refiner:
             Vi = np.linalg.inv(V)
             L = Vi @ Js @ V
             frames[k] = Vi
+            rho = max(rho, float(np.linalg.norm(L, 2)))  # = max|λ| up to rounding
             if not rho < 1:
                 continue
-            K, same = 0.0, True
-            for th in np.linspace(0, 2 * math.pi, 8, endpoint=False):
-                w = _PROBE * np.array([math.cos(th), math.sin(th)])
-                x = pts[k] + (V @ w) * self.scale
-                trp = self._sim(ph + k, x[0], x[1], m)
-                same &= self._counts(trp) == want and trp.status == "ok"
-                fin = np.array([float(trp.final[1]), float(trp.final[2])])
-                w1 = Vi @ ((fin - pts[k]) / self.scale)
-                K = max(K, float(np.linalg.norm(w1 - L @ w)) / _PROBE ** 2)
-            if same:
+            # Probes: _PROBE_DIRECTIONS directions at radii h and h/2 in w, one kernel call.
+            # The remainder must scale like |w|² (else K is not a second-order constant here).
+            th = np.linspace(0, 2 * math.pi, _PROBE_DIRECTIONS, endpoint=False)
+            W = np.concatenate([np.stack([np.cos(th), np.sin(th)], axis=1) * h for h in (_PROBE, _PROBE / 2)])
+            X = pts[k] + (W @ V.T) * self.scale
+            res = run_kernel(self.p.delta, self.p.eps, self.p.beta, self.p.kappa, y0=X[:, 0], v0=X[:, 1],
+                             t0=ph + k, periods=m, r=self.r)
+            cols = (0, 1) if self.p.kappa is None else (2, 3)
+            same = bool(np.all(res.status == 0) and np.all(res.counts[:, cols[0]] == want[0])
+                        and np.all(res.counts[:, cols[1]] == want[1]))
+            W1 = ((res.final[:, 1:] - pts[k]) / self.scale) @ Vi.T
+            R = np.linalg.norm(W1 - W @ L.T, axis=1) / np.linalg.norm(W, axis=1) ** 2
+            K = float(R.max())
+            n = _PROBE_DIRECTIONS
+            a, b = float(R[:n].max()), float(R[n:].max())  # at h and at h/2
+            # (Below 1e-6 the remainder is rounding noise of the map, 1e-16 over h².)
+            quad = max(a, b) < 1e-6 or (b <= 2 * a and a <= 2 * b)
+            if same and quad:
                 K = max(K * _K_SAFETY, 1e-300)
                 radii[k] = min(_PROBE, (1 - rho) / (2 * K))
         return radii, frames
@@ -313,15 +456,82 @@ def _match(atts, m, y, v, scale, tol):
 
 # -- one chunk ----------------------------------------------------------------------------
 
+def _lyapunov_rows(p: Params, r: float, t: float, y, v, flavour: str, threads=None):
+    """Largest Lyapunov exponent per period for many starts at once, with a standard error:
+    the kernel's product of flow Jacobians and saltations (eqs. 45-52) applied to a
+    tangent vector carried along (Benettin), renormalised every ``_LYAP_PERIODS /
+    _LYAP_BLOCKS`` periods; the first block (the vector's alignment) is dropped and the
+    next ``_LYAP_BLOCKS`` block means give the estimate and its error. −∞ after sticking."""
+    from .kernel import run_kernel
+    per = max(_LYAP_PERIODS // _LYAP_BLOCKS, 1)
+    n = y.size
+    u = np.tile(np.array([1.0, 1.0]) / math.sqrt(2), (n, 1))
+    logs = np.zeros((n, _LYAP_BLOCKS + 1))
+    y, v = y.copy(), v.copy()
+    for blk in range(_LYAP_BLOCKS + 1):
+        _, vv = _nudge(p, t, y, v)
+        res = run_kernel(p.delta, p.eps, p.beta, p.kappa, y0=y, v0=vv, t0=float(t), periods=per, r=r,
+                         jacobian=True, flavour=flavour, threads=threads,
+                         parallel=n > 1 and flavour == "compiled" and threads != 1)
+        w = np.einsum("nij,nj->ni", res.jacobian, u)
+        g = np.hypot(w[:, 0], w[:, 1])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            logs[:, blk] = (res.jacobian_log + np.log(g)) / per
+            u = np.where(g[:, None] > 0, w / g[:, None], u)
+        y, v = res.final[:, 1], res.final[:, 2]
+        if p.kappa is None:
+            y = np.clip(y, -p.beta, p.beta)
+        t += per
+    L = logs[:, 1:]
+    with np.errstate(invalid="ignore"):
+        lam = L.mean(axis=1)
+        se = L.std(axis=1, ddof=1) / math.sqrt(_LYAP_BLOCKS)
+    lam = np.where(np.isnan(lam), -np.inf, lam)
+    return lam, np.where(np.isfinite(se), se, np.inf)
+
+
+def _residuals(Hl, m_max):
+    """r_m per row, m = 1..m_max, over the newest samples of the scaled history Hl: the
+    periodicity test of attractor.diagnose (:func:`gearrattle.attractor.strobe_residuals`,
+    tail 16)."""
+    from .attractor import strobe_residuals
+    return strobe_residuals(Hl, m_max, 16)
+
+
+def _distance(a: Attractor, X, scale):
+    """Scaled max-norm distance of each state X (rows) to the nearest strobe point of a."""
+    d = np.abs(X[:, None, :] - a.points[None, :, :]) / scale
+    return d.max(axis=2).min(axis=1)
+
+
+def _inside(a: Attractor, S, scale):
+    """For states S (..., 2): which lie in a contraction ball of a (module docstring)."""
+    ins = np.zeros(S.shape[:-1], dtype=bool)
+    for q in range(a.m):
+        if a.radius.size > q and a.radius[q] > 0:
+            w = ((S - a.points[q]) / scale) @ a.frames[q].T
+            ins |= np.hypot(w[..., 0], w[..., 1]) <= a.radius[q]
+    return ins
+
+
 def census_chunk(spec: dict, y0, v0) -> dict:
     """Verdicts for the starts (y0, v0) at phase spec["t0"] (module docstring).
 
     spec: delta, eps, beta, kappa (None: impacting), r, t0, periods (budget), m_max,
-    rtol, backend (a key of :data:`BACKENDS`), keep (strobe samples to return per start).
+    rtol, backend (a key of :data:`BACKENDS`; default "kernel" when numba is installed,
+    else "python"), keep (strobe samples to return per start), and optionally
+    ``attractors`` (known attractors, a list of :meth:`Attractor.as_dict` from an earlier
+    census: matched and captured from the first period on and listed first in the
+    result, so chunks given the same list need not refine them again), ``threads``
+    (kernel threads per call; None: numba's default) and ``block`` (periods per back-end
+    call and between verdict checks, default ``_CHECK_EVERY``).
     Returns per-start arrays ``code`` (index into ``attractors``, −1 undecided), ``how``
-    (:data:`HOW`), ``periods``, ``final`` (y, y') and ``samples`` (last ``keep`` strobe
-    states), and ``attractors`` (list of :meth:`Attractor.as_dict`).
+    (:data:`HOW`), ``periods`` (periods run until the verdict), ``final`` (y, y') at
+    t0 + periods and ``samples`` (last ``keep`` strobe states), and ``attractors`` (list of
+    :meth:`Attractor.as_dict`). Python work per check is a fixed number of numpy
+    operations over the live starts (plus one engine refinement per new attractor).
     """
+    from .attractor import SETTLE_DAMPING_TIMES
     p = Params(spec["delta"], spec["eps"], spec["beta"], spec["kappa"])
     r = float(spec.get("r", 1.0))
     t0 = float(spec.get("t0", 0.0))
@@ -329,57 +539,80 @@ def census_chunk(spec: dict, y0, v0) -> dict:
     m_max = int(spec.get("m_max", 24))
     rtol = float(spec.get("rtol", 1e-7))
     keep = int(spec.get("keep", 0))
-    sim = BACKENDS[spec.get("backend", "batch")]
+    backend = spec.get("backend") or _default_backend()
+    if backend not in BACKENDS:
+        raise GearRattleError(f"backend must be one of {', '.join(BACKENDS)} (got {backend!r})")
+    adv = BACKENDS[backend]
+    # threads = 1 (a worker process): the kernel's serial loop (why: numba's thread pool
+    # does not survive a fork of a process that already started it).
+    threads = spec.get("threads")
+    block = max(1, int(spec.get("block", _CHECK_EVERY)))
+    flav = "python" if backend == "python" or _default_backend() == "python" else "compiled"
     b = p.beta
     scale = np.array([b, 2 * math.pi * b])
-    y = np.asarray(y0, dtype=float).copy()
-    v = np.asarray(v0, dtype=float).copy()
+    y = np.asarray(y0, dtype=float).ravel().copy()
+    v = np.asarray(v0, dtype=float).ravel().copy()
     y, v = _wall_rule(p, r, y, v)
     N = y.size
     L = max(3 * m_max, keep, 16)
     H = np.full((N, L, 2), np.nan)  # scaled strobe samples, newest last
-    Cp = np.zeros((N, L), dtype=np.int64)  # contacts/impacts at +β per period
-    Cm = np.zeros((N, L), dtype=np.int64)
-    Ce = np.zeros((N, L), dtype=np.int64)  # all boundary events per period
+    C3 = np.zeros((N, L, 3), dtype=np.int64)  # per period: events at +β, at −β, all boundary events
     code = np.full(N, -1, dtype=np.int64)
     how = np.full(N, HOW["undecided"], dtype=np.int64)
     ran = np.zeros(N)
     live = np.ones(N, dtype=bool)
-    atts: list[Attractor] = []
+    atts: list[Attractor] = [Attractor.from_dict(a) for a in (spec.get("attractors") or [])]
+    silent_j = next((j for j, a in enumerate(atts) if a.type == "silent"), -1)
+    chaos_j = next((j for j, a in enumerate(atts) if a.type == "chaotic"), -1)
     ref = _Refiner(p, r, scale)
-    silent_j = -1
     # After a refused seed, a start waits a damping time before it may seed again (why:
-    # a trajectory lingering near a saddle cycle would otherwise refine it every check).
+    # a trajectory lingering near a saddle cycle would otherwise refine it every check);
+    # likewise between two Lyapunov estimates of one start.
     next_try = np.zeros(N)
+    next_lyap = np.zeros(N)
+    settle = SETTLE_DAMPING_TIMES * 2 / p.delta
+    ev_cap = _REFINE_EVENTS * (2 if p.kappa is not None else 1)
+
+    def label(rows, j, h, at=None):
+        code[rows], how[rows], live[rows] = j, HOW[h], False
+
+    def capture(a, j, li, S, k_before):
+        """Label the rows li whose samples S (rows, n, 2) enter a's balls, at the first such sample."""
+        ins = _inside(a, S, scale)
+        hit = ins.any(axis=1)
+        if hit.any():
+            first = np.argmax(ins, axis=1)[hit]
+            rows = li[hit]
+            label(rows, j, "captured")
+            ran[rows] = k_before + first + 1
+            y[rows], v[rows] = S[hit, first, 0], S[hit, first, 1]
+
     k = 0
     while k < budget and live.any():
+        n = min(block, budget - k)
         li = np.nonzero(live)[0]
-        res = sim(p.delta, p.eps, b, p.kappa, y0=y[li], v0=v[li], t0=t0 + k, periods=1, r=r)
-        k += 1
-        yy = res.y if p.kappa is not None else np.clip(res.y, -b, b)  # last-ulp overshoot of a wall
-        y[li], v[li] = yy, res.v
-        ran[li] = k
-        H[li, :-1] = H[li, 1:]
-        H[li, -1, 0], H[li, -1, 1] = yy / scale[0], res.v / scale[1]
-        for C, x in ((Cp, res.n_plus), (Cm, res.n_minus), (Ce, res.n_events)):
-            C[li, :-1] = C[li, 1:]
-            C[li, -1] = x
-        if k % _CHECK_EVERY and k < budget:
-            continue
-        # 1. Inside the contraction neighbourhood of a known stable orbit.
+        S, C, status = adv(p, r, y[li], v[li], t0 + k, n, threads)
+        if p.kappa is None:
+            S[..., 0] = np.clip(S[..., 0], -b, b)  # last-ulp overshoot of a wall
+        y[li], v[li] = S[:, -1, 0], S[:, -1, 1]
+        ran[li] = k + n
+        Ss = S / scale
+        if n >= L:
+            H[li], C3[li] = Ss[:, -L:], C[:, -L:]
+        else:
+            H[li] = np.concatenate([H[li, n:], Ss], axis=1)
+            C3[li] = np.concatenate([C3[li, n:], C], axis=1)
+        bad = status != 0
+        if bad.any():  # the kernel stopped (stalled, Zeno, max events): undecided, with its periods
+            live[li[bad]] = False
+            li, S = li[~bad], S[~bad]
+        # 1. Inside the contraction neighbourhood of a known stable orbit, at any sample.
         for j, a in enumerate(atts):
-            if not a.radius.size or not np.any(a.radius > 0):
-                continue
-            li = np.nonzero(live)[0]
-            X = np.stack([y[li], v[li]], axis=1)
-            for q in range(a.m):
-                if a.radius[q] <= 0:
-                    continue
-                w = ((X - a.points[q]) / scale) @ a.frames[q].T
-                inside = np.hypot(w[:, 0], w[:, 1]) <= a.radius[q]
-                code[li[inside]] = j
-                how[li[inside]] = HOW["captured"]
-                live[li[inside]] = False
+            if a.radius.size and np.any(a.radius > 0) and li.size:
+                capture(a, j, li, S, k)
+                keep_ = live[li]
+                li, S = li[keep_], S[keep_]
+        k += n
         if k < min(L, budget):
             continue
         li = np.nonzero(live)[0]
@@ -388,75 +621,98 @@ def census_chunk(spec: dict, y0, v0) -> dict:
         # 2. Silent: permanent contact at +β (PWL), stuck on +β (impacting, r < 1).
         Hl = H[li]
         if p.kappa is not None:
-            sil = (Ce[li].sum(axis=1) == 0) & np.all(Hl[:, :, 0] * b > b, axis=1)
+            sil = (C3[li, :, 2].sum(axis=1) == 0) & np.all(Hl[:, :, 0] > 1, axis=1)
         else:
             sil = np.all(np.abs(Hl[:, :, 0] - 1) <= 1e-12, axis=1) & np.all(Hl[:, :, 1] == 0, axis=1)
         if sil.any():
             if silent_j < 0:
-                atts.append(Attractor(type="silent", points=np.array([[y[li[sil][0]], v[li[sil][0]]]])))
+                g = li[sil][0]
+                atts.append(Attractor(type="silent", points=np.array([[y[g], v[g]]])))
                 silent_j = len(atts) - 1
-            code[li[sil]] = silent_j
-            how[li[sil]] = HOW["silent"]
-            live[li[sil]] = False
+            label(li[sil], silent_j, "silent")
             li, Hl = li[~sil], Hl[~sil]
         if not li.size:
             continue
         # 3. Periodic: the smallest m whose strobe residual is small, with whole event counts.
-        resid = np.full((li.size, m_max), np.inf)
-        for m in range(1, m_max + 1):
-            kk = min(L - m, max(2 * m, 16))
-            d = np.abs(Hl[:, L - kk:] - Hl[:, L - kk - m:L - m])
-            resid[:, m - 1] = d.max(axis=(1, 2))
-        best_m = np.argmax(resid <= CANDIDATE_TOL, axis=1) + 1
+        resid = _residuals(Hl, m_max)
         near = np.any(resid <= CANDIDATE_TOL, axis=1)
-        for i in np.nonzero(near)[0]:
+        best_m = np.argmax(resid <= CANDIDATE_TOL, axis=1) + 1
+        ar = np.arange(li.size)
+        rb = resid[ar, best_m - 1]
+        X = np.stack([y[li], v[li]], axis=1)
+        cum = np.cumsum(C3[li][:, ::-1, :], axis=1)  # events over the newest 1, 2, … periods
+        last = cum[ar, best_m - 1]
+        prev = cum[ar, np.minimum(2 * best_m, L) - 1] - last
+        whole = np.all(last[:, :2] == prev[:, :2], axis=1)
+        small = last[:, 2] <= ev_cap
+        tol = np.maximum(10 * rb, 1e-6)
+        matched = np.full(li.size, -1)
+
+        def match(j, a):
+            if a.type in ("silent", "chaotic") or not a.points.size:
+                return
+            ok = near & (matched < 0) & (_distance(a, X, scale) < tol)
+            matched[ok] = j
+
+        for j, a in enumerate(atts):
+            match(j, a)
+        # Seeds for the engine: near a cycle no attractor explains, not refused before.
+        cand = near & (matched < 0) & small & (k >= next_try[li])
+        for mm, pt in ref.failed:
+            cand &= ~((best_m == mm) & (np.max(np.abs(X - pt) / scale, axis=1) < 1e-2))
+        tries = 0
+        while cand.any() and tries < _REFINES_PER_CHECK:
+            i = int(np.argmax(cand))
             g, m = li[i], int(best_m[i])
-            rm = resid[i, m - 1]
-            j = _match(atts, m, y[g], v[g], scale, max(10 * rm, 1e-6))
-            small = Ce[g, L - m:].sum() <= _REFINE_EVENTS * (2 if p.kappa is not None else 1)
-            if j < 0 and small and k >= next_try[g] and not ref.was_refused(m, y[g], v[g], 1e-2):
-                a = ref.attractor(t0 + k, y[g], v[g], m)
-                if a is None:
-                    next_try[g] = k + 2 / p.delta
-                else:
-                    atts.append(a)
-                    j = len(atts) - 1
-                    wq = [((np.array([y[g], v[g]]) - a.points[q]) / scale) @ a.frames[q].T for q in range(m)]
-                    if any(np.hypot(*w) <= a.radius[q] for q, w in enumerate(wq)):
-                        code[g], how[g], live[g] = j, HOW["captured"], False
-                        continue
-            if rm <= rtol:
-                cyc = [(Cp[g, L - (c + 1) * m:L - c * m].sum(), Cm[g, L - (c + 1) * m:L - c * m].sum())
-                       for c in range(2)]
-                if cyc[0] != cyc[1]:
-                    continue
-                if j < 0:
-                    # Settled on a cycle the engine refused (or unstable): keep it as data.
-                    pts = np.array([H[g, L - m + q] * scale for q in range(m)])
-                    atts.append(Attractor(type=f"P({m},{cyc[0][0]},{cyc[0][1]})", m=m, points=pts))
-                    j = len(atts) - 1
-                code[g], how[g], live[g] = j, HOW["settled"], False
-    # 4. Out of budget: non-periodic (far from every period) or undecided.
-    li = np.nonzero(live)[0]
-    if li.size and k >= L:
-        Hl = H[li]
-        resid = np.full((li.size, m_max), np.inf)
-        for m in range(1, m_max + 1):
-            kk = min(L - m, max(2 * m, 16))
-            resid[:, m - 1] = np.abs(Hl[:, L - kk:] - Hl[:, L - kk - m:L - m]).max(axis=(1, 2))
-        # Only after SETTLE_DAMPING_TIMES damping times 2/δ (attractor.py): a shorter run
-        # cannot tell a slow transient from a non-periodic attractor.
-        from .attractor import SETTLE_DAMPING_TIMES
-        far = (resid.min(axis=1) > CANDIDATE_TOL) & (k >= SETTLE_DAMPING_TIMES * 2 / p.delta)
-        if far.any():
-            g = li[far][0]
-            lam, se = lyapunov(p, r, t0 + k, float(y[g]), float(v[g]))
-            # Chaotic only when clearly positive; otherwise the starts stay undecided (a
-            # negative or unclear exponent far from every period is a transient still).
-            if lam is not None and se is not None and lam - 3 * se > 0:
-                atts.append(Attractor(type="chaotic", points=np.zeros((0, 2)), lyapunov=lam, lyapunov_se=se))
-                code[li[far]] = len(atts) - 1
-                how[li[far]] = HOW["non-periodic"]
+            tries += 1
+            a = ref.attractor(t0 + k, y[g], v[g], m)
+            cand[i] = False
+            if a is None:
+                next_try[g] = k + 2 / p.delta
+                pt = np.array([y[g], v[g]])
+                cand &= ~((best_m == m) & (np.max(np.abs(X - pt) / scale, axis=1) < 1e-2))
+                continue
+            atts.append(a)
+            j = len(atts) - 1
+            match(j, a)
+            cand &= matched < 0
+            ins = _inside(a, X, scale) & live[li]
+            if ins.any():
+                label(li[ins], j, "captured")
+        # Settled to rtol on a cycle with whole event counts.
+        # (An eventless cycle is silent, and left to the silent rule above: its window.)
+        settled = near & (rb <= rtol) & whole & (last[:, 2] > 0) & live[li]
+        # Settled on a cycle the engine refused (or unstable, or too long): kept as data,
+        # one attractor per distinct cycle.
+        orphan = settled & (matched < 0)
+        while orphan.any():
+            i = int(np.argmax(orphan))
+            g, m = li[i], int(best_m[i])
+            pts = H[g, L - m:] * scale
+            atts.append(Attractor(type=f"P({m},{int(last[i, 0])},{int(last[i, 1])})", m=m, points=pts))
+            match(len(atts) - 1, atts[-1])
+            orphan &= matched < 0
+        ok = settled & (matched >= 0)
+        if ok.any():
+            label(li[ok], matched[ok], "settled")
+        # 4. Non-periodic: far from every period after SETTLE_DAMPING_TIMES damping times
+        # 2/δ (attractor.py; a shorter run cannot tell a slow transient from a non-periodic
+        # attractor): chaotic when the largest Lyapunov exponent is clearly positive (three
+        # standard errors); otherwise it runs on (a transient still, or undecided).
+        if k >= settle:
+            far = (resid.min(axis=1) > CANDIDATE_TOL) & live[li] & (k >= next_lyap[li])
+            if far.any():
+                rows = li[far]
+                lam, se = _lyapunov_rows(p, r, t0 + k, y[rows], v[rows], flav, threads)
+                chaos = lam - 3 * se > 0
+                next_lyap[rows] = k + max(2 / p.delta, 4 * _LYAP_PERIODS)
+                if chaos.any():
+                    if chaos_j < 0:
+                        i = int(np.argmax(chaos))
+                        atts.append(Attractor(type="chaotic", points=np.zeros((0, 2)), lyapunov=float(lam[i]),
+                                              lyapunov_se=float(se[i])))
+                        chaos_j = len(atts) - 1
+                    label(rows[chaos], chaos_j, "non-periodic")
     samples = (H[:, L - keep:] * scale) if keep else np.zeros((N, 0, 2))
     return {"code": code, "how": how, "periods": ran, "final": np.stack([y, v], axis=1),
             "samples": samples, "attractors": [a.as_dict() for a in atts]}
@@ -532,13 +788,22 @@ def default_budget(delta: float) -> int:
 
 def basins(params: Params, grid, y_range, v_range, *, t0=0.0, r=1.0, store=None, workers=1,
            scheduler=None, dask_processes=True, periods=None, m_max=24, rtol=1e-7, rows_per_chunk=None,
-           progress=False, on_chunk=None, backend="batch") -> dict:
+           progress=False, on_chunk=None, backend=None, seed_grid=_SEED_GRID) -> dict:
     """Census of the grid ``grid`` = (NY, NV) over y_range × v_range (end to end) at phase
     t0, chunk by chunk (blocks of rows of y) through :func:`gearrattle.executor.run_tasks`,
     each chunk written to the zarr ``store`` as it completes (resumable; a store path is
     derived from the sweep's definition when None). ``on_chunk(key)`` is called after
     each chunk is written. Returns labels (xarray DataArray over (y, v), −1 undecided),
-    attractors (merged, with names), fractions with Wilson intervals, the store path."""
+    attractors (merged, with names), fractions with Wilson intervals, the store path.
+
+    Before the chunks, a census of a ``seed_grid`` × ``seed_grid`` subgrid of the starts
+    (every few rows and columns) finds and refines the attractors it meets; they go to
+    every chunk in its spec (key ``attractors``), so the chunks capture starts in their
+    neighbourhoods from the first period instead of each refining them again (0: no such
+    step). The list is kept in the store (resuming reuses it), and since every chunk gets
+    the same one the labels still do not depend on the scheduling. ``backend``: a key of
+    :data:`BACKENDS` (default: the compiled kernel when numba is installed); a chunk in a
+    worker process runs the kernel on one thread, in-process on numba's default."""
     import hashlib
     import json
 
@@ -552,12 +817,13 @@ def basins(params: Params, grid, y_range, v_range, *, t0=0.0, r=1.0, store=None,
     check_starts(params, y_range, v_range)
     ys, vs, Y, V = grid_starts(ny, nv, y_range, v_range)
     budget = int(periods or default_budget(params.delta))
+    backend = backend or _default_backend()
     spec = dict(delta=params.delta, eps=params.eps, beta=params.beta, kappa=params.kappa, r=float(r),
                 t0=float(t0), periods=budget, m_max=int(m_max), rtol=float(rtol), backend=backend)
-    rows = int(rows_per_chunk or max(1, min(ny, 4096 // max(nv, 1))))
+    rows = int(rows_per_chunk or max(1, min(ny, 2048 // max(nv, 1))))
     identity = {"command": "basins", **{k: spec[k] for k in spec if k != "backend"},
                 "grid": [ny, nv], "y_range": list(map(float, y_range)), "v_range": list(map(float, v_range)),
-                "rows_per_chunk": rows}
+                "rows_per_chunk": rows, "seed_grid": int(seed_grid)}
     if store is None:
         h = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:10]
         store = f"gearrattle-basins-{h}.zarr"
@@ -576,6 +842,13 @@ def basins(params: Params, grid, y_range, v_range, *, t0=0.0, r=1.0, store=None,
     st = SweepStore(store, tmpl, {"y": rows, "v": nv}, identity)
     done = st.done()
     keys = [f"rows-{i:06d}" for i in range(0, ny, rows)]
+    # (Only for a grid well beyond the subgrid: else the chunks' own refinements are cheaper.)
+    if seed_grid and ny * nv > 4 * int(seed_grid) ** 2 and len(done) < len(keys):
+        iy = np.unique(np.linspace(0, ny - 1, min(ny, int(seed_grid))).round().astype(int))
+        iv = np.unique(np.linspace(0, nv - 1, min(nv, int(seed_grid))).round().astype(int))
+        sub = (iy[:, None] * nv + iv[None, :]).ravel()
+        spec["attractors"] = st.side("seed-attractors", lambda: census_chunk(spec, Y[sub], V[sub])["attractors"])
+    spec["threads"] = 1 if (scheduler or workers > 1) else None
     tasks = []
     for key in keys:
         if key in done:

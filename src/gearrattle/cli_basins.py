@@ -13,9 +13,12 @@ Basins of attraction of eq. (14) at phase t0: every start of an NY x NV grid ove
 --y-range x --v-range (end to end) is simulated by the batch back end and labelled:
 silent, a periodic orbit (refined exactly by the engine of `gearrattle orbit`, once
 per distinct attractor, with its type and multipliers; a start is labelled early
-once it enters the orbit's contraction neighbourhood, see census.py), chaotic /
-non-periodic (largest Lyapunov exponent from flow Jacobians and saltation matrices
-of one representative trajectory), or undecided (budget --periods used up).
+once it enters the orbit's contraction neighbourhood, whose remainder constant is
+sampled, not proven: see census.py), chaotic (largest Lyapunov exponent from flow
+Jacobians and saltation matrices, more than three standard errors above 0), or
+undecided (budget --periods used up). The starts are advanced by the compiled event
+kernel, 8 periods per call (--backend). A census of a 12 x 12 subgrid first finds
+the attractors and hands them to every chunk. docs/basins.md has an example.
 A start on a wall moving outward impacts at once (y' -> -r y'). Fractions come with
 95% Wilson intervals.
 
@@ -38,6 +41,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--v-range", type=number("--v-range", -1e100, strict=False, hi=1e100), nargs=2, required=True,
                    metavar=("C", "D"), help="y' from C to D")
     sweep_args(p)
+    p.add_argument("--backend", choices=("kernel", "python", "batch"), default=None,
+                   help="simulation back end of the census: the compiled event kernel, many periods per call "
+                        "(default when numba is installed), the same kernel interpreted (python), or "
+                        "simulate_batch one period per call (batch)")
     p.add_argument("--plot", metavar="FILE", default=None, help="write the basin map (one colour per attractor)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
     p.set_defaults(func=run)
@@ -112,9 +119,9 @@ def run(a) -> int:
     if a.plot:
         _check_destination(a.plot)
     res = basins(p, a.grid, a.y_range, a.v_range, t0=a.t0, r=r, store=a.store, periods=a.periods,
-                 m_max=a.m_max, progress=not a.quiet, **executor_kw(a))
+                 m_max=a.m_max, progress=not a.quiet, backend=a.backend, **executor_kw(a))
     if a.plot:
-        plot(a.plot, res, p)
+        plot(a.plot, res, p, r)
     head = {**p.as_dict(), **({"r": r} if a.r is not None else {})}
     if a.json:
         _json_out(_envelope("basins", head, warnings=p.regime_warnings(), grid=list(a.grid),
@@ -141,7 +148,7 @@ def run(a) -> int:
     return 0
 
 
-def plot(path, res, p):
+def plot(path, res, p, r=1.0):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -152,7 +159,8 @@ def plot(path, res, p):
 
     lab = res["labels"]
     k = len(res["names"])
-    colours = list(plt.get_cmap("tab20").colors)[:max(k, 1)]
+    # tab10 first (distinct hues for the usual few attractors), then tab20's light shades.
+    colours = (list(plt.get_cmap("tab10").colors) + list(plt.get_cmap("tab20").colors)[1::2])[:max(k, 1)]
     cmap = ListedColormap(["#bbbbbb"] + colours)
     fig, ax = plt.subplots(figsize=(6.4, 5.2))
     ax.pcolormesh(lab["v"].values, lab["y"].values / p.beta, lab.values + 1, cmap=cmap, vmin=-0.5,
@@ -164,7 +172,8 @@ def plot(path, res, p):
     ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1))
     ax.set_xlabel("y' at t0")
     ax.set_ylabel("y / β at t0")
-    ax.set_title(f"basins, δ={p.delta:g} ε={p.eps:g} β={p.beta:g} ({p.model})", fontsize=9)
+    rr = f" r={r:g}" if p.kappa is None else ""
+    ax.set_title(f"basins, δ={p.delta:g} ε={p.eps:g} β={p.beta:g}{rr} ({p.model})", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

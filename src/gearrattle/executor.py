@@ -5,8 +5,9 @@ result to ``on_result(key, result)`` as it completes (in completion order; the c
 writes it to the store there, so a killed sweep keeps every finished chunk). Back ends:
 
 * in-process (default): one task after the other;
-* ``workers=N`` (N ≥ 2): N local processes (``concurrent.futures``, fork start method,
-  as the batch simulator itself uses);
+* ``workers=N`` (N ≥ 2): N local processes (``concurrent.futures``, forkserver start
+  method: a process that already ran the compiled kernel on numba's OpenMP threads
+  cannot fork safely, and the fork server is started clean);
 * ``scheduler="tcp://HOST:PORT"``: an existing Dask distributed scheduler;
   ``scheduler="local"``: a Dask ``LocalCluster`` of ``workers`` workers (default 2;
   with ``dask_processes=False`` one worker thread in this process: threads would share
@@ -65,7 +66,7 @@ def _run_pool(fn, tasks, on_result, workers, bar):
     import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("fork")) as ex:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("forkserver")) as ex:
         # Keep only a few tasks queued beyond the workers, so that a stop loses little.
         pending, queue = {}, list(tasks)
         try:

@@ -26,6 +26,7 @@ from .errors import GearRattleError
 __all__ = ["SweepStore"]
 
 _MARKS = ".gearrattle"
+_SIDE = "side-"  # markers of values that are not chunks
 
 
 def _need():
@@ -86,7 +87,24 @@ class SweepStore:
     def done(self) -> set:
         """Keys of the chunks written (their markers exist)."""
         d = os.path.join(self.path, _MARKS)
-        return {f[:-5] for f in os.listdir(d) if f.endswith(".json") and f != "identity.json"}
+        return {f[:-5] for f in os.listdir(d)
+                if f.endswith(".json") and f != "identity.json" and not f.startswith(_SIDE)}
+
+    def side(self, key: str, compute):
+        """A JSON value of the sweep that is not a chunk (e.g. the attractors found by a
+        preliminary census): read from its marker if written, else ``compute()``d and
+        written atomically first, so a resumed sweep reuses it."""
+        path = os.path.join(self.path, _MARKS, f"{_SIDE}{key}.json")
+        if os.path.exists(path):
+            with open(path) as fh:
+                return json.load(fh)
+        value = json.loads(json.dumps(compute()))
+        with open(path + ".tmp", "w") as fh:
+            json.dump(value, fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(path + ".tmp", path)
+        return value
 
     def meta(self, key) -> dict:
         with open(self._mark(key)) as fh:

@@ -1,0 +1,118 @@
+"""Issue-11 benchmark: a 201 × 201 basin map at δ = 2e-3 in ≤ 60 s on 2 cores.
+
+Parameters (docs/basins.md): impacting model, δ = 2e-3, ε = 0.02, β = 0.12, r = 0.8 —
+three coexisting attractors (silent, i.e. stuck on +β; the out-of-phase P(1,1,0) and
+P(2,1,0)). The map runs through :func:`gearrattle.census.basins` with the compiled
+kernel back end, in-process (the kernel on numba's threads) and with two worker
+processes (one kernel thread each). The baseline, measured in the same run, is the
+interpreted back end (``backend="python"``: the same kernel code without numba) on an
+11 × 11 subgrid of the map, given the attractors the map's seeding census found (so
+both time simulation and verdicts only), scaled by the number of starts; the one-period
+``batch`` back end is timed the same way (informational).
+
+``python -m bench.bench_basins --refine`` prints the grid-refinement table instead
+(101², 201², 401²: fractions with 95 % Wilson intervals and the time of each).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import sys
+import tempfile
+import time
+
+P = dict(delta=2e-3, eps=0.02, beta=0.12, kappa=None)
+R = 0.8
+BOX = ((-0.12, 0.12), (-0.25, 0.25))
+
+
+def _map(n, tmp, **kw):
+    from gearrattle.census import basins
+    from gearrattle.params import Params
+    st = os.path.join(tmp, f"b{n}-{kw.get('workers', 1)}-{kw.get('backend')}.zarr")
+    shutil.rmtree(st, ignore_errors=True)
+    t = time.perf_counter()
+    res = basins(Params(**P), (n, n), *BOX, r=R, store=st, **kw)
+    return time.perf_counter() - t, res
+
+
+def _baseline(res, backend, n=201, sub=11):
+    """Seconds per start of ``backend`` on a sub × sub subgrid of the n × n map, given the
+    attractors the map's seeding census found (so only simulation and verdicts are timed,
+    as in the map's chunks)."""
+    import json
+
+    import numpy as np
+
+    from gearrattle.census import census_chunk, default_budget, grid_starts
+    with open(os.path.join(res["store"], ".gearrattle", "side-seed-attractors.json")) as fh:
+        seeds = json.load(fh)
+    _, _, Y, V = grid_starts(n, n, *BOX)
+    idx = np.linspace(0, n - 1, sub).round().astype(int)
+    rows = (idx[:, None] * n + idx[None, :]).ravel()
+    spec = dict(**P, r=R, t0=0.0, periods=default_budget(P["delta"]), m_max=24, rtol=1e-7, backend=backend,
+                attractors=seeds)
+    t = time.perf_counter()
+    census_chunk(spec, Y[rows], V[rows])
+    return (time.perf_counter() - t) / rows.size
+
+
+def run() -> list[dict]:
+    from gearrattle.kernel import run_kernel
+    run_kernel(P["delta"], P["eps"], P["beta"], None, y0=[0.0, 0.01], v0=[0.0, 0.0], periods=2, r=R)  # compile
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        out = {w: _map(201, tmp, workers=w) for w in (1, 2)}
+        per_py = _baseline(out[1][1], "python")
+        per_batch = _baseline(out[1][1], "batch")
+        for workers, (t, res) in out.items():
+            rows.append(dict(name=f"basins 201² δ=2e-3, {'in-process' if workers == 1 else '--workers 2'} (s)",
+                             value=t, unit="s", baseline=per_py * 201**2, ratio=per_py * 201**2 / t,
+                             target="≤ 60 s on 2 cores; ratio: speed-up over the python back end"))
+            rows.append(dict(name=f"  … {workers} worker(s): attractors {len(res['names'])}, undecided "
+                                  f"{res['undecided']}", value=float(len(res["names"])), unit="", baseline=None,
+                             ratio=None, target="≥ 3 attractors, few undecided"))
+        t1 = out[1][0]
+        rows.append(dict(name="  … vs batch back end (one period per call), in-process", value=t1, unit="s",
+                         baseline=per_batch * 201**2, ratio=per_batch * 201**2 / t1, target="(informational)"))
+    rows.append(dict(name="  load average (1 min) after the bench", value=os.getloadavg()[0], unit="",
+                     baseline=None, ratio=None, target="(informational)"))
+    return rows
+
+
+def refinement(sizes=(101, 201, 401), workers=2) -> list[dict]:
+    from gearrattle.census import wilson
+    from gearrattle.kernel import run_kernel
+    run_kernel(P["delta"], P["eps"], P["beta"], None, y0=[0.0, 0.01], v0=[0.0, 0.0], periods=2, r=R)  # compile
+    out = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in sizes:
+            t, res = _map(n, tmp, workers=workers)
+            N = n * n
+            out.append({"grid": n, "seconds": t, "undecided": res["undecided"],
+                        "fractions": {k: (c / N, *wilson(c, N)) for k, c in zip(res["names"], res["counts"])}})
+    return out
+
+
+def main(argv) -> int:
+    if "--refine" in argv:
+        rows = refinement()
+        labels = sorted({k for r in rows for k in r["fractions"]})
+        print(f"basin fractions at δ={P['delta']:g} ε={P['eps']:g} β={P['beta']:g} r={R:g} (impacting), "
+              f"y ∈ {BOX[0]}, y' ∈ {BOX[1]}, t0 = 0; 95 % Wilson intervals; load {os.getloadavg()[0]:.2f}")
+        print(f"{'grid':>6s} " + " ".join(f"{lab:>28s}" for lab in labels) + f" {'undecided':>9s} {'time':>8s}")
+        for r in rows:
+            cells = []
+            for lab in labels:
+                f, lo, hi = r["fractions"].get(lab, (0.0, 0.0, 0.0))
+                cells.append(f"{f:.4f} [{lo:.4f}, {hi:.4f}]".rjust(28))
+            print(f"{r['grid']:>5d}² " + " ".join(cells) + f" {r['undecided']:>9d} {r['seconds']:>7.1f}s")
+        return 0
+    for r in run():
+        print(r)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
