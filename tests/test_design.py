@@ -7,7 +7,7 @@ j = 1e-5 mm:
     β = j/(2r) = 1e-8/0.1 = 1e-7                ε₃ = e/r = 1e-4 (equal e at 60°: √(a² + a² − a²) = a)
     ε = 4π²ε₃ = 3.9478e-3 (eq. 10), or ε₃ with --paper-forcing (eq. 11 as printed)
 At ζ = 1 rad with --paper-forcing this is the tiny-backlash gearbox of issue 9 (ε = 9.58851e-5),
-which rattles (the analytic families have no stable orbit there).
+which rattles (the analytic families have no stable orbit there; the census sees the rattle).
 """
 
 import json
@@ -46,7 +46,7 @@ def test_conversion_worked_example():
 
 
 def test_cli_units_and_json_schema():
-    r = run(*GEARBOX, "--no-sample", "--m-max", "1", "--json")
+    r = run(*GEARBOX, "--no-census", "--m-max", "1", "--json")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert schema.validate(d) == [] and d["command"] == "design" and d["model"] == "pwl"
@@ -55,26 +55,97 @@ def test_cli_units_and_json_schema():
     assert p["beta"] == pytest.approx(1e-7) and p["eps"] == pytest.approx(4 * math.pi**2 * 1e-4)
     assert d["physical"]["speed_rev_per_s"] == pytest.approx(30) and d["physical"]["backlash_m"] == pytest.approx(1e-8)
     assert d["checked"] == "no stable P(m,1,0) or P(m,1,1) orbit with m ≤ 1"
-    assert "no rattle" not in d["verdict"].lower()
+    # Without the census design does not answer: never "no rattle" from the families alone.
+    assert d["census"] is None and d["rattle"] == "not run" and "no rattle" not in d["verdict"].lower()
+
+
+#: Short census runs: 4 starts (one chunk), a census m_max of 4 (16 periods of strobe history).
+SHORT = ["--m-max", "1", "--starts", "4", "--census-m-max", "4"]
 
 
 def test_tiny_backlash_gearbox_reports_the_rattle():
     # issue 9: at these (δ, ε, β, κ) the old design said "silent running is possible, no stable
-    # rattling orbit"; a simulation rattles. ζ = 1 rad, the paper's forcing: the issue's values.
+    # rattling orbit"; a simulation rattles (a long transient: silent after ~3e4 periods). ζ = 1
+    # rad, the paper's forcing: the issue's values. A budget of 32 periods (1.1 s): every start
+    # is still rattling at its end, and design says so, with the impact rate and speed.
     args = GEARBOX[:-4] + ["--ecc-phase-deg", str(math.degrees(1.0)), "--backlash-mm", "1e-5", "--paper-forcing"]
-    r = run(*args, "--m-max", "1", "--json")
+    r = run(*args, *SHORT, "--periods", "32", "--json")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert schema.validate(d) == []
     assert d["params"]["eps"] == pytest.approx(9.58851e-5, rel=1e-5)
-    assert d["rattle"] == "yes" and d["verdict"].startswith("The gears rattle")
     assert d["silent"]["exists"] and d["stable_orbits"] == []
-    assert len(d["sample"]) == 5 and all(s["rattling"] for s in d["sample"])
-    assert all(s["physical"]["rattle_hz"] > 100 for s in d["sample"])
-    t = run(*GEARBOX, "--m-max", "1")  # text, derived forcing: the same gearbox rattles
+    assert d["rattle"] == "yes" and d["verdict"].startswith("The gears rattle")
+    assert "silent" not in d["verdict"].split(".")[0]
+    c = d["census"]
+    assert c["starts"] == 4 and c["periods"] == 32 and c["fractions"]["undecided"] == 1.0
+    u = c["undecided"]
+    assert u["count"] == 4 and u["still_rattling"] == 4 and u["still_rattling_interval"][0] > 0.4
+    assert all(x["rattling"] and x["rattle_hz"] > 100 and x["impact_speed_mean_mps"] > 1e-4 for x in u["probes"])
+    assert c["v_range"][1] == pytest.approx(4 * math.pi / 3000 + 2 * d["params"]["eps"] / math.pi)
+    t = run(*GEARBOX, *SHORT, "--periods", "32")  # text, derived forcing: the same gearbox rattles
     assert t.returncode == 0, t.stderr
-    assert "Verdict: The gears rattle" in t.stdout and "not a census" in t.stdout
-    assert "impacts/s" in t.stdout and "mm/s" in t.stdout
+    assert "Verdict: The gears rattle" in t.stdout and "still rattling" in t.stdout
+    assert "impacts/s" in t.stdout and "mm/s" in t.stdout and "Census (4 seeded starts" in t.stdout
+
+
+QUIET = ["--inertia", "0.01", "--damping", "0.3", "--mesh-stiffness", "1e8", "--pitch-radius-mm", "50",
+                  "--rpm", "1800", "--ecc-x-um", "5", "--ecc-y-um", "5", "--ecc-phase-deg", "60", "--backlash-mm",
+                  "1e-5", "--m-max", "1", "--census-m-max", "4"]
+
+
+def test_quiet_gearbox_reports_silent_fractions_with_intervals():
+    # δ = c/(ΩI) = 1: a heavily damped pair. Every one of 64 starts falls silent (within the
+    # default budget, 32 periods here), most after a short rattle (the contact is nearly
+    # elastic, δ/√(2κ) ~ 0.004) that design reports with its duration.
+    r = run(*QUIET, "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert schema.validate(d) == []
+    c = d["census"]
+    assert c["starts"] == 64 and c["fractions"] == {"silent": 1.0, "rattle": 0.0, "undecided": 0.0}
+    lo, hi = c["intervals"]["silent"]
+    assert hi == 1.0 and lo == pytest.approx(0.9434, abs=1e-4)  # Wilson, 64 of 64
+    assert c["intervals"]["rattle"][0] == 0.0 and c["intervals"]["rattle"][1] == pytest.approx(0.0566, abs=1e-4)
+    assert [a["type"] for a in c["attractors"]] == ["silent"] and c["attractors"][0]["physical"] is None
+    assert d["rattle"] in ("transient", "not seen") and "64 of 64 end silent (100% [94%, 100%])" in d["verdict"]
+    if d["rattle"] == "transient":
+        tr = c["transients"]
+        assert tr["count"] > 0 and 0 < tr["rattled_for_periods"]["max"] <= c["periods"]
+        assert tr["rattled_for_s"]["max"] == pytest.approx(tr["rattled_for_periods"]["max"] / 30)
+    assert "no rattle" not in d["verdict"].lower()
+
+
+def test_census_labels_do_not_depend_on_the_executor():
+    # Fresh processes (the CLI): the chunks are the same whatever the back end, so are the labels.
+    from gearrattle.design import start_box
+    from gearrattle.params import Params
+    outs = []
+    for extra in ([], ["--workers", "2"]):
+        r = run(*QUIET, "--starts", "16", "--chunk", "4", "--json", *extra)
+        assert r.returncode == 0, r.stderr
+        d = json.loads(r.stdout)
+        c = d.pop("census")
+        assert c["chunks"] == 4
+        outs.append((d, {k: v for k, v in c.items() if k not in ("executor", "seconds")}))
+    assert outs[0] == outs[1]
+    assert outs[1][1]["starts"] == 16
+    (ylo, yhi), (vlo, vhi) = start_box(Params(1.0, 0.1, 0.5, 100.0))
+    assert (ylo, yhi) == (-0.5, 0.5) and vhi == -vlo == pytest.approx(4 * math.pi + 0.2 / math.pi)
+
+
+@pytest.mark.parametrize("extra,name", [(["--starts", "0"], "--starts"), (["--periods", "5"], "periods"),
+                                        (["--periods", "0"], "--periods"), (["--census-m-max", "0"], "--census-m-max"),
+                                        (["--scheduler", "nowhere"], "--scheduler")])
+def test_bad_census_options(extra, name, capsys):
+    from gearrattle.cli import main
+    try:
+        code = main(["design", *QUIET, *extra])  # refused by the engine: exit code 2
+    except SystemExit as exc:  # refused by the parser
+        code = exc.code
+    assert code == 2
+    err = capsys.readouterr().err
+    assert name in err and "Traceback" not in err
 
 
 def _replace(opt, value):
@@ -91,7 +162,7 @@ def _replace(opt, value):
 def test_bad_input_exits_2_naming_the_option(opt, value):
     from gearrattle.cli import main
     with pytest.raises(SystemExit) as exc:
-        main(["design", *_replace(opt, value), "--no-sample"])
+        main(["design", *_replace(opt, value), "--no-census"])
     assert exc.value.code == 2
 
 
@@ -99,7 +170,7 @@ def test_bad_input_message(capsys):
     from gearrattle.cli import main
     for opt, value in (("--backlash-mm", "-1e-5"), ("--rpm", "nan"), ("--mesh-stiffness", "0")):
         with pytest.raises(SystemExit):
-            main(["design", *_replace(opt, value), "--no-sample"])
+            main(["design", *_replace(opt, value), "--no-census"])
         err = capsys.readouterr().err
         assert opt in err and "Traceback" not in err and err.count("\n") == 1
 
@@ -122,3 +193,15 @@ def test_engine_raises_for_bad_input():
         from_physical(**(SI | dict(ecc_x=0.0, ecc_y=0.0)))
     with pytest.raises(GearRattleError, match="forcing"):
         from_physical(**SI, forcing="other")
+
+
+def test_attractor_statistics_in_physical_units():
+    # An exact orbit's own events give the impact speeds and rate (no simulation).
+    from gearrattle.design import _attractor_stats
+    from gearrattle.params import Params
+    g = Gearbox(**SI)
+    a = {"type": "P(2,1,0)", "m": 2, "orbit": {"period": 2, "events": [{"v_in": 0.1}, {"v_in": -0.3}]}}
+    st = _attractor_stats(Params(1e-2, 2e-2, 0.12, None), a, [], None, None, 0.0, g)
+    assert st["events_per_period"] == 1.0 and st["speed_mean"] == pytest.approx(0.2) and st["speed_max"] == 0.3
+    assert st["rattle_hz"] == pytest.approx(30.0) and st["impact_speed_max_mps"] == pytest.approx(0.3 * 0.05 * 30)
+    assert _attractor_stats(None, {"type": "silent"}, [], None, None, 0.0, g) is None

@@ -21,7 +21,8 @@ CASES = {
                ["locate", "--m", "1", "--event", "graze", "--delta", "2e-3", "--eps", "5e-3", "--certify"]],
     "loci": [["loci", "--m", "1"], ["loci", "--m", "1", "--family", "P11", "--codim2"]],
     "check": [["check", "--m", "1", "--deltas", "4e-3", "2e-3", "1e-3", "--digits", "20"]],
-    "design": [DESIGN + ["--m-max", "1"]],
+    "design": [DESIGN + ["--m-max", "1"],  # with a short census (4 starts, 32 periods): still rattling
+               DESIGN[:-1] + ["--m-max", "1", "--starts", "4", "--census-m-max", "4", "--periods", "32"]],
     "compare": [["compare", "--m", "1", "--family", "P11"], ["compare", "--m", "1"]],
     "errata": [["errata"]],
     # A store in the test's own temporary folder (TMP is replaced by it; the default would
@@ -29,6 +30,10 @@ CASES = {
     "basins": [["basins", "--delta", "1e-2", "--eps", "2e-2", "--beta", "0.12", "--grid", "3", "3",
                 "--y-range", "-0.12", "0.12", "--v-range", "-0.2", "0.2", "--periods", "1000", "--m-max", "6",
                 "--quiet", "--store", "TMP/basins.zarr"]],
+    # P(1,1,0) out at δ = 1e-3, β = 1e-2 (impacting), through its period doubling; a short settle.
+    "diagram": [["diagram", "--delta", "1e-3", "--beta", "1e-2", "--param", "eps", "--from", "0.0124", "--to",
+                 "0.0127", "--steps", "3", "--both-ways", "--y0", "7.8e-3", "--v0", "2.2e-6", "--settle", "2000",
+                 "--samples", "8", "--families", "0", "--store", "TMP/diagram.zarr"]],
     "simulate": [["simulate", "--periods", "20"], ["simulate", "--periods", "5", "--kappa", "inf"]],
     "orbit": [["orbit", "--period", "1", "--state", "5.164e-4", "1.9e-8"],  # P(1,1,0) out-of-phase
               ["orbit", "--period", "1", "--state", "5.164e-4", "1.9e-8", "--certify"]],

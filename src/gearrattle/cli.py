@@ -252,12 +252,23 @@ def cmd_loci(a):
     # why: its multiplier +1 is the fold line, eq. 78).
     fam = families.get(a.family, "impact" if a.kappa is None else "pwl")
     events = tuple(e for e in EVENTS if e in LINE_EVENTS or e in fam.events_with_lines)
-    with _progress(a, desc="loci --exact") as bar:
-        def progress(msg):  # "loci: exact <event> <phase> i/n": one tick per exact point
+    from .cli_basins import executor_kw
+    from .errors import GearRattleError
+    if a.scheduler and a.scheduler != "local" and not a.scheduler.startswith(("tcp://", "tls://", "inproc://")):
+        raise GearRattleError(f"--scheduler must be tcp://HOST:PORT or 'local' (got {a.scheduler!r})")
+    if a.store is not None and not a.exact:
+        raise GearRattleError("--store holds the exact sweep: give --exact with it")
+    kw = executor_kw(a)
+    in_process = kw["workers"] <= 1 and not kw["scheduler"]
+    import contextlib
+    # One bar: per exact point in-process, per exact line (the executor's) otherwise.
+    with (_progress(a, desc="loci --exact") if in_process else contextlib.nullcontext()) as bar:
+        def progress(msg):  # "loci: exact <event> <phase> i/n": one tick per exact point (in-process)
             bar.set_postfix_str(" ".join(msg.split()[2:4]), refresh=False)
             bar.update(1)
         lines = loci(a.family, a.m, a.beta, kappa=a.kappa, exact=a.exact, events=events,
-                     progress=progress if a.exact else None)
+                     progress=progress if a.exact and in_process else None, store=a.store,
+                     bar=not in_process and (a.progress or sys.stderr.isatty()), **kw)
     codim2 = None
     if getattr(a, "codim2", False):  # the points where two of these curves meet (codim2.py)
         from .codim2 import codim2_points
@@ -541,6 +552,17 @@ def build_parser():
     p.add_argument("--digits", type=_whole("--digits", 20, 200), default=30,
                    help="digits of the --codim2 points, 20..200 (default 30)")
     p.add_argument("--progress", action="store_true", help="a progress bar on stderr even when it is not a terminal")
+    # The exact sweep (one task per exact line) on the executor of every sweep (executor.py).
+    p.add_argument("--store", metavar="PATH", default=None,
+                   help="with --exact: write each exact line to this zarr store as it completes; the same "
+                        "command again computes only the lines not yet there")
+    w = p.add_mutually_exclusive_group()
+    w.add_argument("--workers", type=_whole("--workers", 1, 1024), default=1,
+                   help="exact lines on N local processes (default 1: in-process); output identical")
+    w.add_argument("--scheduler", metavar="ADDR", default=None,
+                   help="exact lines on a Dask scheduler tcp://HOST:PORT, or 'local' for a local cluster")
+    p.add_argument("--local-workers", type=_whole("--local-workers", 1, 1024), default=2,
+                   help="workers of the --scheduler local cluster (1..1024, default 2)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
     g.add_argument("--csv", action="store_true",
@@ -587,7 +609,8 @@ def build_parser():
     p.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
     p.set_defaults(func=cmd_errata)
 
-    for extra in ("cli_simulate", "cli_figures", "cli_design", "cli_orbit", "cli_continue", "cli_basins"):
+    for extra in ("cli_simulate", "cli_figures", "cli_design", "cli_orbit", "cli_continue", "cli_basins",
+                  "cli_diagram"):
         try:
             mod = __import__(f"gearrattle.{extra}", fromlist=["add_parser"])
         except ImportError:

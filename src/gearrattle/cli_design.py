@@ -21,18 +21,24 @@ eq. (14) by eqs. (2)-(3), (9), (13) (identical shafts, equal pitch radii r):
   κ = k_m r² / (Ω² I)          k_m: mesh stiffness [N/m]; the paper's k = k_m r [N/rad]
 
 Then: does the silent (permanent-contact) solution exist (eq. 22); which stable rattling
-orbits P(m,1,0)/P(m,1,1) with m ≤ --m-max exist (exact, verified); and a SAMPLE of the
-global dynamics: the event-driven simulator from 5 fixed starts (a few seconds), with what
-each settles to: silent, P(m,n+,n-), other (not periodic), or undecided (not settled within
-its budget; then whether it was still rattling, and for how long). A sample is not a
-census: "silent from every sampled start" does not mean no disturbance makes it rattle.
-Speeds are relative pitch-line (tooth impact) speeds r·Ω·y' in m/s; rattle frequency is
-contact entries per second.
+orbits P(m,1,0)/P(m,1,1) with m <= --m-max exist (exact, verified: what those two families
+contain, nothing more); and the answer, from the ATTRACTOR CENSUS (census.py) of --starts
+seeded random starts at t = 0 over y in [-β, β] x |y'| <= 4πδ + 2ε/π (the largest speed
+impulse the drive and the eccentric forcing give in one revolution, design.py): the
+fraction that ends silent, that rattles
+(in which motion: orbit type, multipliers, impact speed, impact frequency; chaotic rattle
+with its largest Lyapunov exponent) and that is undecided after --periods (still
+rattling or not), each with a 95% Wilson interval. A start that rattles for a long time
+before falling silent is reported with how long it rattled (periods and seconds).
+Speeds are relative pitch-line (tooth impact) speeds r·Ω·|y'| in m/s; the impact
+frequency is contact entries per second. Chunks of --chunk starts go through one executor:
+in-process (default), --workers N local processes, or Dask (--scheduler tcp://HOST:PORT or
+'local'); the labels do not depend on which.
 
-example (the tiny-backlash gearbox of issue 9):
+example (the tiny-backlash gearbox of issue 9; a long run: --periods 200 for a first look):
   gearrattle design --inertia 0.01 --damping 1e-4 --mesh-stiffness 1e8 \\
-      --pitch-radius-mm 50 --rpm 1800 --ecc-x-um 5 --ecc-y-um 5 --ecc-phase-deg 60 \\
-      --backlash-mm 1e-5"""
+      --pitch-radius-mm 50 --rpm 1800 --ecc-x-um 5 --ecc-y-um 5 --ecc-phase-deg 57.2958 \\
+      --backlash-mm 1e-5 --paper-forcing"""
 
 #: Options of earlier versions whose unit or meaning changed: refused, with the new name.
 _OLD = {
@@ -55,7 +61,7 @@ class _Refuse(argparse.Action):
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
-        "design", help="a gear pair in engineering units: silent bound, stable orbits, a simulated sample",
+        "design", help="a gear pair in engineering units: does it rattle (attractor census), how fast, how often",
         description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
     g = p.add_argument_group("the gear pair (two identical shafts, equal pitch radii)")
     g.add_argument("--inertia", metavar="KG_M2", type=number("--inertia"), required=True,
@@ -84,10 +90,26 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="forcing amplitude ε = ε₃ as eq. (11) prints it, instead of ε = 4π²ε₃ derived from eq. (10)")
     p.add_argument("--m-max", type=whole("--m-max", 1, 64), default=4,
                    help="largest period m of the analytic P(m,1,0)/P(m,1,1) search (default 4)")
-    p.add_argument("--sample-periods", type=number("--sample-periods", hi=1e7), default=None,
-                   help="periods to simulate from each sampled start (default: what 15000 boundary "
-                        "events cost, judged from a short probe: a few seconds in all)")
-    p.add_argument("--no-sample", action="store_true", help="skip the simulated sample")
+    c = p.add_argument_group("the census (census.py)")
+    c.add_argument("--starts", type=whole("--starts", 1, 100000), default=64,
+                   help="seeded random starts (1..100000, default 64)")
+    c.add_argument("--seed", type=whole("--seed", 0, 2**63 - 1), default=0, help="seed of the draws (default 0)")
+    c.add_argument("--periods", "--sample-periods", dest="periods", type=number("--periods", hi=1e7), default=None,
+                   help="budget of forcing periods per start, in (0, 1e7] (default 10 damping times 20/δ, at "
+                        "least what --census-m-max needs)")
+    c.add_argument("--census-m-max", type=whole("--census-m-max", 1, 200), default=24,
+                   help="largest period the census tries, 1..200 (default 24)")
+    c.add_argument("--chunk", type=whole("--chunk", 1, 100000), default=16,
+                   help="starts per executor task (default 16; fixed, so that labels do not depend on --workers)")
+    w = c.add_mutually_exclusive_group()
+    w.add_argument("--workers", type=whole("--workers", 1, 1024), default=1,
+                   help="chunks on local processes (1..1024; default 1: in-process)")
+    w.add_argument("--scheduler", metavar="ADDR", default=None,
+                   help="Dask scheduler address tcp://HOST:PORT, or 'local' for a local cluster")
+    c.add_argument("--local-workers", type=whole("--local-workers", 1, 1024), default=2,
+                   help="workers of the --scheduler local cluster (1..1024, default 2)")
+    c.add_argument("--no-census", "--no-sample", dest="no_census", action="store_true",
+                   help="skip the census (then design does not say whether the gears rattle)")
     p.add_argument("--progress", action="store_true", help="show progress bars even when stderr is not a terminal")
     p.add_argument("--json", action="store_true")
     for old in _OLD:
@@ -113,61 +135,103 @@ def _bar(a, desc):
         return contextlib.nullcontext(None)
 
 
-class _Ticks:
-    """One bar for both stages: the orbit search (done/total tries), then the starts."""
-
-    def __init__(self, bar, n_starts):
-        self.bar, self.n_starts, self.orbit_total = bar, n_starts, 0
-
-    def _set(self, n, total):
-        if self.bar is not None:
-            self.bar.total = total
-            self.bar.update(n - self.bar.n)
-
-    def orbits(self, done, total):
-        self.orbit_total = total
-        self._set(done, total + self.n_starts)
-
-    def sample(self, done, total, *_):
-        self._set(self.orbit_total + done, self.orbit_total + total)
+def _mm(x):
+    return "-" if x is None else f"{1e3 * x:.3g}"
 
 
-def _fmt_decay(s, g, delta):
-    if s.decay is None:
-        return "trend not measurable"
-    if math.isinf(s.decay):
-        return "no clear trend in the impact speed over the run"
-    if s.decay > 0:
-        return (f"impact speed decaying, e-fold every {s.decay:.3g} periods ({g.seconds(s.decay):.3g} s; "
-                f"free decay time 2/δ = {2 / delta:.3g} periods)")
-    return f"impact speed growing, e-fold every {-s.decay:.3g} periods"
+def _att_line(a, c, g):
+    """One text line per attractor of the census."""
+    from .census import wilson
+    k = a["starts"]
+    lo, hi = wilson(k, c.starts)
+    line = f"  {a['label']:14s} {k:4d} of {c.starts} ({k / c.starts:.0%} [{lo:.0%}, {hi:.0%}])"
+    if a.get("orbit"):
+        mult = a["orbit"]["multipliers"]
+        line += f"  stable, |λ| = {max(math.hypot(*z) for z in mult):.4g}"
+    elif a.get("lyapunov") is not None:
+        line += f"  λ_max = {a['lyapunov']:.3g} ± {a['lyapunov_se']:.2g} per period ({g.hertz(a['lyapunov']):.3g} /s)"
+    elif a["type"] != "silent":
+        line += "  (cycle settled to rtol, not refined)"
+    ph = a.get("physical")
+    if ph:
+        line += (f"; {ph['rattle_hz']:.4g} impacts/s, impact speed mean {_mm(ph['impact_speed_mean_mps'])} mm/s, "
+                 f"max {_mm(ph['impact_speed_max_mps'])} mm/s")
+    return line
 
 
-def _sample_json(r, s):
-    d = s.as_dict()
-    dec = d.pop("decay")
-    d["decay_periods"] = None if dec is None or not math.isfinite(dec) else dec
-    d["trend"] = (None if dec is None else "none" if not math.isfinite(dec) else
-                  "decaying" if dec > 0 else "growing")
-    d["physical"] = r.sample_physical(s)
-    return d
+def census_json(r) -> dict | None:
+    """The census in the JSON vocabulary of docs/json.md (design)."""
+    c = r.census
+    if c is None:
+        return None
+    from .census import wilson
+    g = r.gearbox
+    frac = {k: c.fraction(k) for k in ("silent", "rattle", "undecided")}
+    atts = []
+    for a in c.attractors:
+        lo, hi = wilson(a["starts"], c.starts)
+        out = {"label": a["label"], "type": a["type"], "starts": a["starts"], "fraction": a["starts"] / c.starts,
+               "interval": [lo, hi], "stable": a.get("stable"), "orbit": a.get("orbit"),
+               "physical": a.get("physical")}
+        if a.get("lyapunov") is not None:
+            out["lyapunov"] = a["lyapunov"]
+            out["lyapunov_se"] = a.get("lyapunov_se")
+        atts.append(out)
+    tr = c.transients()
+    rf = sorted(c.rattled_for[i][1] for i in tr)
+    und = c.indices("undecided")
+    still = c.still_rattling()
+    st_lo, st_hi = wilson(len(still), c.starts)
+    return {"starts": c.starts, "seed": c.seed, "t0": c.t0, "y_range": list(c.y_range), "v_range": list(c.v_range),
+            "box": "y in [-beta, beta], |y'| <= 4*pi*delta + 2*eps/pi (the largest speed impulse the drive and "
+                   "the eccentric forcing give in one revolution)",
+            "periods": c.periods, "m_max": c.m_max, "chunks": c.chunks, "executor": c.executor,
+            "fractions": {k: v[0] for k, v in frac.items()}, "intervals": {k: [v[1], v[2]] for k, v in frac.items()},
+            "attractors": atts,
+            "transients": {"count": len(tr), "resolution_periods": c.resolution,
+                           "rattled_for_bounds": [list(c.rattled_for[i]) for i in tr],
+                           "onset": [{"start": i, **c.onset[i]} for i in tr if i in c.onset],
+                           "rattled_for_periods": {"max": rf[-1], "median": rf[len(rf) // 2]} if rf else None,
+                           "rattled_for_s": {"max": g.seconds(rf[-1]), "median": g.seconds(rf[len(rf) // 2])}
+                           if rf else None},
+            "undecided": {"count": len(und), "periods": c.periods, "seconds": g.seconds(c.periods),
+                          "still_rattling": len(still), "still_rattling_fraction": len(still) / c.starts,
+                          "still_rattling_interval": [st_lo, st_hi],
+                          "probes": [{"start": i, **c.undecided[i]} for i in und]},
+            "seconds": c.seconds}
 
 
 def run(a) -> int:
+    import sys
+
     from . import schema
-    from .design import assess
+    from .cli_basins import executor_kw
+    from .design import assess, from_physical
+    from .errors import GearRattleError
     g = gearbox_from_args(a)
     forcing = "paper" if a.paper_forcing else "derived"
-    # Converted first so that bad physical data fails before any work.
-    from .design import from_physical, sample_starts
-    from .params import Params
-    nd = from_physical(**g.as_dict(), forcing=forcing)
-    n_starts = 0 if a.no_sample else len(sample_starts(Params(nd["delta"], nd["eps"], nd["beta"], nd["kappa"])))
-    with _bar(a, "design") as bar:
-        t = _Ticks(bar, n_starts)
-        r = assess(g, m_max=a.m_max, forcing=forcing, sample=not a.no_sample,
-                   sample_periods=a.sample_periods, orbit_progress=t.orbits, sample_progress=t.sample)
-    p, nd = r.params, r.nd
+    if a.scheduler and a.scheduler != "local" and not a.scheduler.startswith(("tcp://", "tls://", "inproc://")):
+        raise GearRattleError(f"--scheduler must be tcp://HOST:PORT or 'local' (got {a.scheduler!r})")
+    from_physical(**g.as_dict(), forcing=forcing)  # bad physical data fails before any work
+    show = bool(a.progress) or sys.stderr.isatty()
+    bar = _bar(a, "design: orbits")
+    bar = bar if hasattr(bar, "update") else None
+
+    def orbit_progress(done, total):
+        if bar is not None:
+            bar.total = total
+            bar.update(done - bar.n)
+            if done >= total:
+                bar.close()  # before the census's own bar (executor.py), so that the two do not nest
+
+    try:
+        r = assess(g, m_max=a.m_max, forcing=forcing, run_census=not a.no_census, starts=a.starts, seed=a.seed,
+                   periods=a.periods, census_m_max=a.census_m_max, progress=show, orbit_progress=orbit_progress,
+                   chunk=a.chunk, **executor_kw(a))
+    finally:
+        if bar is not None:
+            bar.close()
+    p, nd, c = r.params, r.nd, r.census
     if a.json:
         out = schema.envelope(
             "design", p,
@@ -179,9 +243,7 @@ def run(a) -> int:
                                            "drive_torque", "forcing")},
             silent=r.silent, orbits=r.orbits, m_max=r.m_max, checked=r.checked,
             stable_orbits=[r.orbit_physical(o) for o in r.stable],
-            sample=[_sample_json(r, s) for s in r.sample],
-            sample_note="a sample of fixed starts, not a census of attractors",
-            rattle=r.rattle, verdict=r.verdict, notes=r.notes)
+            census=census_json(r), rattle=r.rattle, verdict=r.verdict, notes=r.notes)
         print(json.dumps(out, indent=2, ensure_ascii=False, allow_nan=False, default=_jsonable))
         return 0
     print("Non-dimensional parameters of eq. (14) (eqs. 2-3, 9, 13):")
@@ -205,19 +267,31 @@ def run(a) -> int:
         ph = r.orbit_physical(o)
         v = ", ".join(f"{x * 1e3:.3g}" for x in ph["impact_speed_mps"])
         print(f"  {o.type} {o.phase}-phase: impact speed {v} mm/s, rattle {ph['rattle_hz']:.3g} Hz")
-    if r.sample:
-        print(f"Simulated sample ({len(r.sample)} fixed starts, not a census):")
-        for x in r.sample:
-            ph = r.sample_physical(x)
-            line = f"  {x.start.name:18s} {x.label:10s} after {x.periods:.4g} periods ({ph['run_s']:.3g} s)"
-            if x.rattling:
-                line += (f": rattling, {ph['rattle_hz']:.4g} impacts/s, impact speed mean "
-                         f"{ph['impact_speed_mean_mps'] * 1e3:.3g} mm/s, max {ph['impact_speed_max_mps'] * 1e3:.3g} mm/s"
-                         f"; {_fmt_decay(x, g, p.delta)}")
-            elif x.label == "silent":
-                line += f": silent (last loss of contact after {ph['rattled_for_s']:.3g} s)"
-            print(line)
-            print(f"  {'':18s} start: {x.start.what}")
+    if c is not None:
+        print(f"Census ({c.starts} seeded starts at t = {c.t0:g}, y in [-β, β], "
+              f"|y'| ≤ 4πδ + 2ε/π = {c.v_range[1]:.4g}; "
+              f"{c.periods:g} periods = {g.seconds(c.periods):.4g} s per start; {c.executor}, {c.seconds:.3g} s):")
+        for att in c.attractors:
+            print(_att_line(att, c, g))
+        tr = c.transients()
+        if tr:
+            rf = sorted(c.rattled_for[i][1] for i in tr)
+            print(f"  {len(tr)} silent start(s) rattled first: for up to {rf[-1]:.4g} periods "
+                  f"({g.seconds(rf[-1]):.3g} s), "
+                  f"median {rf[len(rf) // 2]:.4g} periods ({g.seconds(rf[len(rf) // 2]):.3g} s); each to within "
+                  f"{c.resolution} periods (the census checks every {c.resolution})")
+        und = c.indices("undecided")
+        if und:
+            still = c.still_rattling()
+            print(f"  undecided      {len(und):4d} of {c.starts} after {c.periods:g} periods "
+                  f"({g.seconds(c.periods):.3g} s): {len(still)} still rattling at the end")
+            for i in still[:8]:
+                u = c.undecided[i]
+                print(f"    start {i:3d} (y = {c.y0[i]:.3g}, y' = {c.v0[i]:.3g}): {u['rattle_hz']:.4g} impacts/s, "
+                      f"impact speed mean {_mm(u['impact_speed_mean_mps'])} mm/s, "
+                      f"max {_mm(u['impact_speed_max_mps'])} mm/s")
+            if len(still) > 8:
+                print(f"    … and {len(still) - 8} more (--json lists them all)")
     print(f"Verdict: {r.verdict}")
     return 0
 

@@ -42,11 +42,27 @@ j = 1e-5 mm: δ = 1e-4/(30·0.01) = 3.333e-4; κ = 1e8·0.05²/(900·0.01) = 277
 ε = 4π²·1e-4 = 3.948e-3 (derived forcing) or 1e-4 (the paper's eq. 11).
 
 What it does (:func:`assess`): the silent (permanent-contact) bound (22); the analytic
-P(m,1,0) / P(m,1,1) orbits with m ≤ M (exact, verified: :func:`gearrattle.orbits.orbits`);
-and a *sample* of the global dynamics: the event-driven simulator from a small fixed
-set of starts (:func:`sample_starts`), each run for a bounded number of periods, with
-what each settles to. A sample is not a census: "silent from every sampled start" does
-not mean no disturbance makes the gears rattle.
+P(m,1,0) / P(m,1,1) orbits with m ≤ M (exact, verified: :func:`gearrattle.orbits.orbits`),
+which say only what those two families contain; and the answer to the engineer's
+question, from the **attractor census** (:func:`gearrattle.census.census_chunk`) on a
+deterministic sample of starts (:func:`census`): which fraction of the sampled
+disturbances end silent, which rattle and in which motion (orbit type, multipliers,
+impact speed r Ω |y'| and impact frequency from its events; chaotic rattle with its
+largest Lyapunov exponent), and which are still undecided after the budget (with the
+periods run, and whether they were still rattling). Fractions carry 95 % Wilson
+intervals. A start that rattles for a long time before it falls silent is reported as
+such, with how long it rattled: a slow transient is rattle an engineer hears.
+
+The starts (:func:`start_box`): seeded uniform draws at the forcing phase t0 over
+y ∈ [−β, β] (anywhere in the freeplay) × |y'| ≤ V, V = 4πδ + 2ε/π. Why this V: the
+forcing terms of eq. (14) per unit of y'' are the drive 4πδ and the eccentricity
+ε cos 2πt, so over one forcing period (one revolution) they deliver a relative-speed
+impulse of at most ∫₀¹ |4πδ + ε cos 2πt| dt ≤ 4πδ + 2ε/π (damping and contact only take
+speed away). A disturbance of that size — the drive torque T̄ lost, reversed or doubled
+for one revolution, or the eccentric forcing acting one-sided — is what the gear pair's
+own loads can produce, so the box holds the disturbances an engineer must expect;
+simulate's default start y' = 2πδ lies inside. (Larger kicks, e.g. from a shock load,
+need a larger box: the census only speaks for the box it sampled.)
 """
 
 from __future__ import annotations
@@ -57,19 +73,21 @@ from dataclasses import asdict, dataclass, field
 from .errors import GearRattleError
 from .params import Params, positive
 
-__all__ = ["Gearbox", "from_physical", "Start", "sample_starts", "SampleRun", "run_sample",
-           "Assessment", "assess", "FORCING"]
+__all__ = ["Gearbox", "from_physical", "start_box", "census", "Census", "Assessment", "assess", "FORCING",
+           "STARTS", "CHUNK"]
 
 FORCING = ("derived", "paper")
 
-#: Budget of one start, in boundary events (the simulator's cost is mostly per event;
-#: a period without events costs about as much as 0.9 events). The number of periods a
-#: start runs is set from the events of a short probe, so runs are deterministic; at
-#: 1e4-6e4 events/s (shared cores) 5 starts take a few seconds.
-EVENTS_PER_START = 15000
-_PERIOD_COST = 0.9
-_PROBE_PERIODS = 20.0
-_MIN_PERIODS = 50.0
+#: Default number of sampled starts (64: a fraction's Wilson interval is then about ±12 %
+#: at 50 %, and [0, 5.7 %] for none of them).
+STARTS = 64
+#: Starts per task of the executor. Fixed, not set from the number of workers: each chunk
+#: discovers its own attractors, so the same chunks must run whatever the back end for
+#: in-process, --workers and Dask runs to give the same labels.
+CHUNK = 16
+#: Periods of the probe run from a state (event statistics of an undecided start or of a
+#: non-periodic attractor): 20 periods of a rattle that loses contact tens of times each.
+PROBE_PERIODS = 20
 
 
 def _nonneg(name, value) -> float:
@@ -160,150 +178,247 @@ def from_physical(*, inertia, damping, mesh_stiffness, pitch_radius, speed, ecc_
                 forcing=forcing)
 
 
-# -- the sample of starts ---------------------------------------------------------------
+# -- the census ---------------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class Start:
-    """A start (t, y, y') of eq. (14), non-dimensional, with what it stands for."""
-
-    name: str
-    t0: float
-    y0: float
-    v0: float
-    what: str
+def start_box(p: Params) -> tuple[tuple[float, float], tuple[float, float]]:
+    """(y_range, v_range) of the sampled starts: y ∈ [−β, β], |y'| ≤ 4πδ + 2ε/π (module
+    docstring: the largest speed impulse ∫₀¹ |4πδ + ε cos 2πt| dt of one revolution's forcing)."""
+    V = 4 * math.pi * p.delta + 2 * p.eps / math.pi
+    return (-p.beta, p.beta), (-V, V)
 
 
-def sample_starts(p: Params) -> list[Start]:
-    """The fixed, deterministic set of starts of the sample (PWL model)."""
-    d, b = p.delta, p.beta
-    kick = 2 * math.pi * d
-    out = [Start("default", 0.0, 0.0, kick, "simulate's default: mid-gap, y' = 2πδ, t = 0"),
-           Start("rest", 0.0, 0.0, 0.0, "mid-gap at relative rest, t = 0"),
-           Start("rest-half", 0.5, 0.0, 0.0, "mid-gap at relative rest, half a period later")]
-    if p.kappa is not None:
-        from .generated import model_numpy as F
-        ys, vs = (float(x) for x in F.contact_plus_particular(0.0, d, p.eps, b, p.kappa))
-        out.append(Start("kicked-off-silent", 0.0, ys, vs - kick,
-                         "on the permanent-contact sinusoid (the silent solution, where it exists) at t = 0, knocked back by y' −= 2πδ"))
-    out.append(Start("reversal", 0.25, -b, -kick, "on the −β flank moving in (torque reversal), t = 1/4"))
+def default_periods(p: Params, m_max: int) -> int:
+    """Budget per start: 10 damping times 20/δ (census.default_budget), and at least the
+    strobe history the census needs before its first verdict (3·m_max periods) plus two
+    checks."""
+    from .census import default_budget
+    return max(default_budget(p.delta), _history(m_max) + 2 * _check_every())
+
+
+def census_budget(p: Params, periods, m_max: int) -> int:
+    """The periods per start: ``periods`` checked (whole, ≤ 1e7, at least the strobe
+    history of the census plus two checks), or :func:`default_periods`."""
+    from .params import whole
+    m_max = whole("census m_max", m_max, 1, 200)
+    need = _history(m_max) + 2 * _check_every()
+    if periods is None:
+        return default_periods(p, m_max)
+    budget = int(math.ceil(positive("periods", periods)))
+    if budget > 1e7:
+        raise GearRattleError(f"periods must be ≤ 1e7 (got {periods:g})")
+    if budget < need:
+        raise GearRattleError(f"periods must be ≥ {need} with a census m_max of {m_max} (the census compares "
+                              f"{_history(m_max)} periods of strobe history before its first verdict; got {periods:g})")
+    return budget
+
+
+def _history(m_max: int) -> int:
+    """Strobe samples census_chunk keeps per start (its L = max(3 m_max, keep, 16), keep = 0)."""
+    return max(3 * m_max, 16)
+
+
+def _check_every() -> int:
+    """Periods between census_chunk's verdict checks: the resolution of the time a start
+    rattled before it fell silent."""
+    from . import census as _c
+    return int(getattr(_c, "_CHECK_EVERY", 8))
+
+
+def _census_task(spec, y0, v0):
+    """One executor task (module level: pickled to processes and Dask)."""
+    from .census import census_chunk
+    return census_chunk(spec, y0, v0)
+
+
+def _probe(p: Params, t: float, y: float, v: float, periods: float) -> dict:
+    """Event statistics of the exact trajectory from (y, y') at t over ``periods``:
+    contact entries (PWL; impacts, impacting model) per period, their speeds |y'|, and
+    whether contact was lost (rattling) at all."""
+    from .simulation import simulate
+    tr = simulate(p.delta, p.eps, p.beta, p.kappa, y0=float(y), v0=float(v), t0=float(t), periods=periods,
+                  max_events=2_000_000)
+    hits = ("impact",) if p.kappa is None else ("contact_entry",)
+    speeds = [abs(float(e[3])) for e in tr.events if e[1] in hits]
+    lost = any(e[1] in ("contact_exit", "impact") for e in tr.events)
+    span = float(tr.final[0]) - float(t)
+    return {"periods": span, "events_per_period": len(speeds) / span if span > 0 else 0.0,
+            "speeds": speeds, "rattling": bool(lost)}
+
+
+def _stats(speeds: list, rate: float, g: "Gearbox | None") -> dict:
+    """Impact speed (mean, max; non-dimensional and r Ω |y'| in m/s) and frequency."""
+    out = {"events_per_period": rate, "speed_mean": None, "speed_max": None}
+    if speeds:
+        out["speed_mean"] = sum(speeds) / len(speeds)
+        out["speed_max"] = max(speeds)
+    if g is not None:
+        out["rattle_hz"] = g.hertz(rate)
+        out["impact_speed_mean_mps"] = None if out["speed_mean"] is None else g.speed_mps(out["speed_mean"])
+        out["impact_speed_max_mps"] = None if out["speed_max"] is None else g.speed_mps(out["speed_max"])
     return out
 
 
 @dataclass
-class SampleRun:
-    """What one start settles to within its budget.
+class Census:
+    """The census of the sampled starts (:func:`census`).
 
-    label — "silent", "P(m,n+,n-)", "other" (not periodic with m ≤ m_max after ≥ 3
-    damping times: quasi-periodic, chaotic or longer period) or "undecided" (not
-    settled within the budget, or stopped early; ``reason`` says which); rattling —
-    contact was still being lost at the end of the run; rattled_for — periods from the
-    start to the last loss of contact; entries_per_period, speed_mean, speed_max — over
-    the final stretch of the run (``tail`` periods), speeds non-dimensional |y'| at
-    contact entry; decay — e-folding time (periods) of the mean entry speed over the
-    run (a trend, positive = decaying, None = not measurable), against the free
-    decay time 2/δ."""
+    ``label``: per start, the index into ``attractors`` (−1 undecided); ``how`` and
+    ``ran`` (periods run until the verdict) per start, as census.py gives them;
+    ``attractors``: merged over the chunks, each with ``label`` (name), ``starts``
+    (count), ``physical`` (event statistics, :func:`_stats`); ``rattled_for``: per start,
+    the periods (lo, hi] in which its last loss of contact lay (silent starts: it
+    rattled for between lo and hi periods; hi − lo = ``resolution``), None otherwise;
+    ``undecided``: per undecided start its probe
+    (:func:`_probe`) from the state where the budget ended; ``onset``: per start that
+    rattled before falling silent, the probe of its first periods (how the rattle began)."""
 
-    start: Start
-    label: str
-    reason: str
-    periods: float
-    events: int
-    rattling: bool
-    rattled_for: float
-    tail: float
-    entries_per_period: float
-    speed_mean: float | None
-    speed_max: float | None
-    decay: float | None
-    status: str
+    params: Params
+    starts: int
+    seed: int
+    t0: float
+    y_range: tuple
+    v_range: tuple
+    periods: int
+    m_max: int
+    chunks: int
+    executor: str
+    y0: list
+    v0: list
+    label: list
+    how: list
+    ran: list
+    attractors: list
+    rattled_for: list
+    undecided: dict
+    resolution: int = 8
+    onset: dict = field(default_factory=dict)
+    seconds: float = 0.0
 
-    def as_dict(self) -> dict:
-        out = asdict(self)
-        out["start"] = asdict(self.start)
-        return out
+    def count(self, kind: str) -> int:
+        """Starts that ended ``kind``: "silent", "rattle" (on a rattling attractor) or "undecided"."""
+        return len(self.indices(kind))
+
+    def indices(self, kind: str) -> list:
+        types = [a["type"] for a in self.attractors]
+        if kind == "undecided":
+            return [i for i, j in enumerate(self.label) if j < 0]
+        want_silent = kind == "silent"
+        return [i for i, j in enumerate(self.label) if j >= 0 and (types[j] == "silent") == want_silent]
+
+    def fraction(self, kind: str) -> tuple[float, float, float]:
+        from .census import wilson
+        k = self.count(kind)
+        lo, hi = wilson(k, self.starts)
+        return k / self.starts, lo, hi
+
+    def still_rattling(self) -> list:
+        """Undecided starts that were still losing contact in the probe after the budget."""
+        return [i for i in self.indices("undecided") if self.undecided[i]["rattling"]]
+
+    def transients(self) -> list:
+        """Silent starts that certainly rattled first (the lower bound of rattled_for > 0)."""
+        return [i for i in self.indices("silent") if self.rattled_for[i][0] > 0]
 
 
-def _periods_for(p: Params, st: Start, budget: float) -> float:
-    """Periods one start may run for ``budget`` events, from the events of a short probe."""
-    from .simulation import default_settle_periods, simulate
-    tr = simulate(p.delta, p.eps, p.beta, p.kappa, y0=st.y0, v0=st.v0, t0=st.t0, periods=_PROBE_PERIODS)
-    cost = len(tr.events) / _PROBE_PERIODS + _PERIOD_COST
-    return float(min(max(budget / cost, _MIN_PERIODS), default_settle_periods(p.delta)))
+def census(p: Params, *, starts: int = STARTS, seed: int = 0, periods: int | None = None, m_max: int = 24,
+           t0: float = 0.0, workers: int = 1, scheduler: str | None = None, progress: bool = False,
+           gearbox: "Gearbox | None" = None, chunk: int = CHUNK) -> Census:
+    """Attractor census of ``starts`` seeded draws over :func:`start_box` at phase t0,
+    ``periods`` per start (default :func:`default_periods`), in chunks of ``chunk``
+    starts through :func:`gearrattle.executor.run_tasks` (in-process, ``workers`` local
+    processes or Dask at ``scheduler``; the same chunks whatever the back end, so the
+    same labels). ``gearbox`` adds physical units to the attractors' statistics."""
+    import time
 
-
-def _trend(entries, t_lo, t_hi, windows=8):
-    """E-folding time (periods) of the mean entry speed, fitted over ``windows`` equal
-    windows of [t_lo, t_hi]: positive decaying, negative growing, inf when the slope is
-    within 3 standard errors of 0 (no clear trend); None if too few entries."""
     import numpy as np
-    if t_hi - t_lo <= 0 or len(entries) < 4 * windows:
+
+    from . import executor
+    from .census import merge, names, random_starts
+    from .params import whole
+    starts = whole("starts", starts, 1, 100_000)
+    m_max = whole("census m_max", m_max, 1, 200)
+    seed = whole("seed", seed, 0, 2**63 - 1)
+    chunk = whole("chunk", chunk, 1, 100_000)
+    every = _check_every()
+    budget = census_budget(p, periods, m_max)
+    t1 = time.time()
+    yr, vr = start_box(p)
+    y0, v0 = random_starts(starts, yr, vr, seed=seed)
+    spec = dict(delta=p.delta, eps=p.eps, beta=p.beta, kappa=p.kappa, r=1.0, t0=float(t0), periods=budget,
+                m_max=m_max, rtol=1e-7, keep=0)  # the census's default back end (the compiled kernel)
+    if workers > 1 or scheduler:
+        spec["threads"] = 1  # one serial kernel per worker process (census.py: a forked thread pool dies)
+    tasks = [(f"starts-{i:06d}", (spec, y0[i:i + chunk], v0[i:i + chunk])) for i in range(0, starts, chunk)]
+    got = {}
+    executor.run_tasks(_census_task, tasks, lambda key, out: got.__setitem__(key, out), workers=workers,
+                       scheduler=scheduler, progress=progress, desc="design: census")
+    keys = [k for k, _ in tasks]
+    glob, maps = merge([got[k]["attractors"] for k in keys], p.beta)
+    label = np.concatenate([mp[got[k]["code"]] for k, mp in zip(keys, maps)])
+    used = [i for i in range(len(glob)) if np.any(label == i)]
+    remap = np.full(len(glob) + 1, -1, dtype=np.int64)
+    remap[used] = np.arange(len(used))
+    label = remap[label]
+    glob = [glob[i] for i in used]
+    how = np.concatenate([got[k]["how"] for k in keys])
+    ran = np.concatenate([got[k]["periods"] for k in keys])
+    final = np.concatenate([got[k]["final"] for k in keys])
+    L = _history(m_max)
+    types = [a["type"] for a in glob]
+    rattled = [None] * starts
+    for i in range(starts):
+        if label[i] >= 0 and types[label[i]] == "silent":
+            # Silent at the check at ran periods: no event in the last L periods, and some in
+            # the window of the check before (else it would have been labelled then): the
+            # last loss of contact was in (ran − L − every, ran − L].
+            rattled[i] = (float(max(ran[i] - L - every, 0.0)), float(max(ran[i] - L, 0.0)))
+    undecided = {}
+    for i in np.nonzero(label < 0)[0]:
+        undecided[int(i)] = _probe(p, t0 + ran[i], final[i, 0], final[i, 1], PROBE_PERIODS)
+    # How a transient rattle starts (the census keeps no events): the first periods from
+    # each start that rattled before falling silent.
+    onset = {}
+    for i in range(starts):
+        if rattled[i] is not None and rattled[i][0] > 0:
+            pr = _probe(p, t0, y0[i], v0[i], min(PROBE_PERIODS, rattled[i][0]))
+            onset[i] = {"periods": pr["periods"], "rattling": pr["rattling"],
+                        **_stats(pr["speeds"], pr["events_per_period"], gearbox)}
+    atts = []
+    for n, a, j in zip(names(glob), glob, range(len(glob))):
+        members = np.nonzero(label == j)[0]
+        out = {"label": n, **a, "starts": int(members.size)}
+        out["physical"] = _attractor_stats(p, a, members, ran, final, t0, gearbox)
+        atts.append(out)
+    return Census(params=p, starts=starts, seed=seed, t0=float(t0), y_range=yr, v_range=vr, periods=budget,
+                  m_max=m_max, chunks=len(tasks), executor=executor.describe(workers, scheduler),
+                  y0=y0.tolist(), v0=v0.tolist(), label=[int(x) for x in label], how=[int(x) for x in how],
+                  ran=[float(x) for x in ran], attractors=atts, rattled_for=rattled, resolution=every,
+                  undecided={i: {"periods": pr["periods"], "rattling": pr["rattling"],
+                                 **_stats(pr["speeds"], pr["events_per_period"], gearbox)}
+                             for i, pr in undecided.items()},
+                  onset=onset, seconds=time.time() - t1)
+
+
+def _attractor_stats(p, a, members, ran, final, t0, g):
+    """Impact speeds and frequency of one attractor, from its events: the exact orbit's
+    (v_in of each contact entry or impact, per period m), else an exact run over the
+    attractor (a cycle's strobe point; a start's end state for a non-periodic one)."""
+    if a["type"] == "silent":
         return None
-    t = np.array([e[0] for e in entries])
-    v = np.abs(np.array([e[1] for e in entries]))
-    edges = np.linspace(t_lo, t_hi, windows + 1)
-    idx = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, windows - 1)
-    xs, ys = [], []
-    for w in range(windows):
-        sel = v[idx == w]
-        if sel.size >= 4:
-            xs.append(0.5 * (edges[w] + edges[w + 1]))
-            ys.append(math.log(float(np.mean(sel))))
-    if len(xs) < 5:
+    orb = a.get("orbit")
+    if orb and orb.get("events"):
+        ev = orb["events"]
+        return _stats([abs(float(e["v_in"])) for e in ev], len(ev) / int(orb["period"]), g)
+    pts = a.get("points") or []
+    if a.get("m") and pts:
+        m = int(a["m"])
+        pr = _probe(p, t0, pts[0][0], pts[0][1], m * max(1, math.ceil(PROBE_PERIODS / m)))
+    elif len(members):
+        i = int(members[0])
+        pr = _probe(p, t0 + ran[i], final[i, 0], final[i, 1], 5 * PROBE_PERIODS)
+    else:  # pragma: no cover - merge keeps only attractors some start reached
         return None
-    coef, cov = np.polyfit(xs, ys, 1, cov=True)
-    slope, se = float(coef[0]), math.sqrt(max(float(cov[0, 0]), 0.0))
-    if slope == 0 or abs(slope) < 3 * se:
-        return math.inf
-    return -1.0 / slope
-
-
-def run_one(p: Params, st: Start, periods: float, m_max: int = 60) -> SampleRun:
-    from .simulation import simulate_long
-    res = simulate_long(p.delta, p.eps, p.beta, p.kappa, y0=st.y0, v0=st.v0, t0=st.t0,
-                        periods=periods, settle=True, keep=True, m_max=m_max)
-    tr = res.traj
-    cl = tr.classification
-    label = cl.label
-    reason = cl.reason
-    if label == "transient":
-        label = "undecided"
-        reason = f"not settled within the sample's budget of {res.periods:.4g} periods: {cl.reason}"
-    evs = [e for piece in res.pieces + [tr] for e in piece.events]
-    t_end = float(tr.final[0])
-    exits = [float(e[0]) for e in evs if e[1] == "contact_exit"]
-    entries = [(float(e[0]), float(e[3])) for e in evs if e[1] == "contact_entry"]
-    span = t_end - st.t0
-    tail = max(min(span / 8, 100.0), min(span, 10.0))
-    rattling = label != "silent" and bool(exits) and exits[-1] >= t_end - tail
-    last = [v for (t, v) in entries if t >= t_end - tail]
-    speeds = [abs(v) for v in last]
-    return SampleRun(
-        start=st, label=label, reason=reason, periods=res.periods, events=res.events,
-        rattling=rattling, rattled_for=(exits[-1] - st.t0) if exits else 0.0, tail=tail,
-        entries_per_period=len(last) / tail if tail > 0 else 0.0,
-        speed_mean=sum(speeds) / len(speeds) if speeds else None,
-        speed_max=max(speeds) if speeds else None,
-        decay=_trend(entries, st.t0, t_end) if rattling else None, status=tr.status)
-
-
-def run_sample(p: Params, starts: list[Start] | None = None, periods: float | None = None,
-               events_per_start: float = EVENTS_PER_START, progress=None) -> list[SampleRun]:
-    """Simulate each start (``periods`` each, or as many as ``events_per_start`` buys,
-    judged from a short probe: deterministic); ``progress(done, total, run)`` after each."""
-    if p.kappa is None:
-        raise GearRattleError("the design sample needs a finite stiffness (PWL model)")
-    starts = sample_starts(p) if starts is None else starts
-    if periods is not None:
-        periods = positive("sample periods", periods)
-        if periods > 1e7:
-            raise GearRattleError(f"sample periods must be ≤ 1e7 (got {periods:g})")
-    out = []
-    for i, st in enumerate(starts):
-        n = periods if periods is not None else _periods_for(p, st, events_per_start)
-        out.append(run_one(p, st, n))
-        if progress is not None:
-            progress(i + 1, len(starts), out[-1])
-    return out
+    return _stats(pr["speeds"], pr["events_per_period"], g)
 
 
 # -- the assessment ---------------------------------------------------------------------
@@ -313,11 +428,28 @@ def run_sample(p: Params, starts: list[Start] | None = None, periods: float | No
 _SEED_NOTES = ("the scaling δ ~ β ~ ε", "the scaling κ ~ 1/δ²", "is not small")
 
 
+def _dur(s: float) -> str:
+    """Seconds, with minutes or hours where that reads better."""
+    if s >= 7200:
+        return f"{s:.4g} s = {s / 3600:.3g} h"
+    if s >= 120:
+        return f"{s:.4g} s = {s / 60:.3g} min"
+    return f"{s:.3g} s"
+
+
+def _pct(f, lo, hi):
+    return f"{f:.0%} [{lo:.0%}, {hi:.0%}]"
+
+
 @dataclass
 class Assessment:
-    """Everything ``design`` reports. ``verdict``: one sentence (never "no rattle" from
-    the analytic families alone); ``checked``: exactly what the analytic search covered;
-    ``notes``: regime notes that bear on an answer given here."""
+    """Everything ``design`` reports. ``verdict``: the answer (never "no rattle" from the
+    analytic families alone); ``rattle``: "yes" (a start settles on a rattling motion or
+    is still rattling after the budget, or no silent solution exists), "transient"
+    (every start fell silent, some after rattling), "possible" (silent from the sample,
+    but the analytic search found stable rattling orbits), "not seen" (silent from every
+    sampled start, no transient rattle) or "not run" (no census); ``checked``: exactly
+    what the analytic search covered; ``notes``: regime notes that bear on the answer."""
 
     gearbox: Gearbox
     nd: dict
@@ -326,8 +458,8 @@ class Assessment:
     m_max: int
     orbits: list
     stable: list
-    sample: list
-    rattle: str  # "yes" | "possible" | "not seen"
+    census: Census | None
+    rattle: str
     verdict: str
     checked: str
     notes: list = field(default_factory=list)
@@ -341,63 +473,93 @@ class Assessment:
                 "impact_speed_mps": [self.gearbox.speed_mps(x) for x in v],
                 "rattle_hz": self.gearbox.hertz(len(ev) / o.m)}
 
-    def sample_physical(self, s: SampleRun) -> dict:
-        g = self.gearbox
-        return {"rattle_hz": g.hertz(s.entries_per_period),
-                "impact_speed_mean_mps": None if s.speed_mean is None else g.speed_mps(s.speed_mean),
-                "impact_speed_max_mps": None if s.speed_max is None else g.speed_mps(s.speed_max),
-                "run_s": g.seconds(s.periods), "rattled_for_s": g.seconds(s.rattled_for),
-                "decay_s": None if s.decay is None or not math.isfinite(s.decay) else g.seconds(s.decay)}
+
+def _verdict(g: Gearbox, p: Params, s: dict, c: Census | None, stable: list, checked: str):
+    from .census import wilson
+    sec = g.seconds
+    if c is None:
+        if not s["exists"]:
+            return "yes", ("The gears rattle: no silent (permanent-contact) solution exists (ε ≥ ε_max of eq. 22), "
+                           "so every motion loses contact.")
+        return "not run", (f"No census was run; {checked}. The analytic families do not answer whether the gears "
+                           "rattle: run the census.")
+    n = c.starts
+    parts = []
+    rat, und, sil = c.indices("rattle"), c.indices("undecided"), c.indices("silent")
+    still = c.still_rattling()
+    if rat:
+        kinds = sorted({c.attractors[c.label[i]]["label"] for i in rat})
+        parts.append(f"{len(rat)} of {n} sampled starts ({_pct(*c.fraction('rattle'))}) settle on rattling "
+                     f"motions ({', '.join(kinds)})")
+    if still:
+        rates = [c.undecided[i]["rattle_hz"] for i in still]
+        speeds = [c.undecided[i]["impact_speed_mean_mps"] for i in still
+                  if c.undecided[i]["impact_speed_mean_mps"] is not None]
+        lo, hi = wilson(len(still), n)
+        parts.append(f"{len(still)} of {n} sampled starts ({_pct(len(still) / n, lo, hi)}) were still rattling at "
+                     f"the end of the budget of {c.periods:g} periods "
+                     f"({sec(c.periods):.3g} s), at {min(rates):.4g}-{max(rates):.4g} impacts/s"
+                     + (f", mean impact speed {1e3 * min(speeds):.3g}-{1e3 * max(speeds):.3g} mm/s" if speeds else ""))
+    tr = c.transients()
+    if tr:
+        hi = sorted(c.rattled_for[i][1] for i in tr)
+        on = [c.onset[i] for i in tr if c.onset.get(i) and c.onset[i]["rattling"]]
+        sp = [o["impact_speed_mean_mps"] for o in on if o.get("impact_speed_mean_mps") is not None]
+        tail = (f"{len(tr)} of {n} sampled starts rattled for up to {hi[-1]:.5g} periods ({_dur(sec(hi[-1]))}; "
+                f"median {hi[len(hi) // 2]:.5g} periods, {_dur(sec(hi[len(hi) // 2]))}; each to within "
+                f"{c.resolution} periods) before falling silent"
+                + (f" (at first {min(o['rattle_hz'] for o in on):.4g}-{max(o['rattle_hz'] for o in on):.4g} "
+                   f"impacts/s" + (f", mean impact speed {1e3 * min(sp):.3g}-{1e3 * max(sp):.3g} mm/s" if sp else "")
+                   + ")" if on and "rattle_hz" in on[0] else ""))
+    if not s["exists"] or rat or still:
+        head = "The gears rattle: " + ("no silent (permanent-contact) solution exists (ε ≥ ε_max of eq. 22); "
+                                       if not s["exists"] else "")
+        v = head + "; ".join(parts) + "."
+        if tr:
+            v += f" Further, {tail}."
+        if sil and s["exists"]:
+            v += (f" {len(sil)} of {n} ({_pct(*c.fraction('silent'))}) end silent: which motion a gear pair runs in "
+                  "depends on how it was disturbed.")
+        if still and not rat and s["exists"]:
+            v += " --periods follows the rattle further (it may be a long transient that ends in silence)."
+        return "yes", v
+    und_note = (f" {len(und)} of {n} are undecided after {c.periods:g} periods ({sec(c.periods):.3g} s) but were "
+                "no longer rattling." if und else "")
+    if tr:
+        return "transient", (f"The gears rattle after a disturbance, then fall silent: {tail}; {len(sil)} of {n} "
+                             f"end silent ({_pct(*c.fraction('silent'))}) and none settled on a rattling motion "
+                             f"within {c.periods:g} periods." + und_note
+                             + (f" Yet {checked} coexist with the silent solution." if stable else ""))
+    if stable:
+        return "possible", (f"{len(sil)} of {n} end silent ({_pct(*c.fraction('silent'))}) of the sampled starts, but "
+                            f"{checked} coexist with the silent solution: a large enough disturbance can lock "
+                            "the gears into one of them." + und_note)
+    return "not seen", (f"Not seen to rattle: {len(sil)} of {n} end silent ({_pct(*c.fraction('silent'))}) of the "
+                        f"sampled starts, none after a rattle; {checked}. A census of {n} starts bounds the share "
+                        "of rattling disturbances in the sampled box (the interval); it does not exclude them."
+                        + und_note)
 
 
-def assess(gearbox: Gearbox, *, m_max: int = 4, forcing: str = "derived", sample: bool = True,
-           sample_periods: float | None = None, events_per_start: float = EVENTS_PER_START,
-           orbit_progress=None, sample_progress=None) -> Assessment:
-    """Convert, check the silent bound, list the analytic orbits, simulate the sample."""
+def assess(gearbox: Gearbox, *, m_max: int = 4, forcing: str = "derived", run_census: bool = True,
+           starts: int = STARTS, seed: int = 0, periods: int | None = None, census_m_max: int = 24,
+           workers: int = 1, scheduler: str | None = None, progress: bool = False, chunk: int = CHUNK,
+           orbit_progress=None) -> Assessment:
+    """Convert, check the silent bound, list the analytic orbits, run the census."""
     from .orbits import orbits, silent
     from .params import whole
     m_max = whole("m_max", m_max, 1, 64)
     nd = from_physical(**gearbox.as_dict(), forcing=forcing)
     p = Params(nd["delta"], nd["eps"], nd["beta"], nd["kappa"])
+    if run_census:
+        census_budget(p, periods, census_m_max)  # a bad budget fails before any work
     s = silent(p)
     found = orbits(p, m_max, progress=orbit_progress)
     stable = [o for o in found if o.stable]
-    runs = run_sample(p, periods=sample_periods, events_per_start=events_per_start,
-                      progress=sample_progress) if sample else []
+    c = census(p, starts=starts, seed=seed, periods=periods, m_max=census_m_max, workers=workers,
+               scheduler=scheduler, progress=progress, gearbox=gearbox, chunk=chunk) if run_census else None
     checked = (f"no stable P(m,1,0) or P(m,1,1) orbit with m ≤ {m_max}" if not stable else
                f"{len(stable)} stable P(m,1,0)/P(m,1,1) orbit(s) with m ≤ {m_max}")
-    rattling = [r for r in runs if r.rattling]
-    n = len(runs)
-    if not s["exists"]:
-        rattle = "yes"
-        verdict = ("The gears rattle: no silent (permanent-contact) solution exists (ε ≥ ε_max of "
-                   "eq. 22), so every motion loses contact.")
-    elif rattling:
-        rattle = "yes"
-        settled = [r for r in rattling if r.label.startswith("P(") or r.label == "other"]
-        longest = max(r.rattled_for for r in rattling)
-        verdict = (f"The gears rattle: {len(rattling)} of {n} sampled starts were still rattling at the end "
-                   f"of their runs" + (f" ({len(settled)} settled on a rattling motion)" if settled else
-                                       ", none settled yet")
-                   + f"; rattle seen for {gearbox.seconds(longest):.3g} s. A silent solution exists too "
-                   "(eq. 22): which one a gear pair runs in depends on how it was disturbed.")
-        decays = [r.decay for r in rattling if r.label == "undecided"]
-        if decays and len(decays) == len(rattling) and all(x is not None and 0 < x < math.inf for x in decays):
-            slow = max(decays)
-            verdict += (f" Every rattling run was still decaying (impact speed e-fold every ≤ {slow:.3g} periods, "
-                        f"{gearbox.seconds(slow):.3g} s; free decay 2/δ = {2 / p.delta:.3g} periods): the rattle "
-                        "may be a long transient that ends in silence; --sample-periods follows it further.")
-    elif stable:
-        rattle = "possible"
-        verdict = (f"Every sampled start ({n}) went silent, but {checked} coexist with the silent "
-                   "solution: a large enough disturbance can lock the gears into one of them.")
-    else:
-        und = [r for r in runs if r.label not in ("silent",)]
-        rattle = "not seen"
-        verdict = ((f"Silent from the {n - len(und)} of {n} sampled starts that settled" if und else
-                    f"Silent from all {n} sampled starts") if runs else "No simulation sample was run") + \
-            (f"; {checked}. A sample is not a census: other disturbances, or orbits of other types, "
-             "may still rattle.")
+    rattle, verdict = _verdict(gearbox, p, s, c, stable, checked)
     notes = []
     for w in p.regime_warnings():
         if any(k in w for k in _SEED_NOTES):
@@ -407,5 +569,5 @@ def assess(gearbox: Gearbox, *, m_max: int = 4, forcing: str = "derived", sample
         else:
             notes.append(w)
     return Assessment(gearbox=gearbox, nd=nd, params=p, silent=s, m_max=m_max, orbits=found,
-                      stable=stable, sample=runs, rattle=rattle, verdict=verdict, checked=checked,
+                      stable=stable, census=c, rattle=rattle, verdict=verdict, checked=checked,
                       notes=notes)

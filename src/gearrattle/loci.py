@@ -5,6 +5,14 @@ plane of Fig. 6 — the asymptotic line from :mod:`gearrattle.lines`, and with `
 exact points along it from :mod:`gearrattle.locate`, each verified a posteriori, with
 the rejected and unsolved ones counted by cause. ``locate`` and the asymptotic
 functions are re-exported here, where callers have always found them.
+
+The exact lines are the sweep's units of work: one task per exact line (its points are
+solved in order along the line, each seeded by the previous verified one, so a line is
+not split), run through :func:`gearrattle.executor.run_tasks` — in-process, local
+processes or Dask — and, with a ``store``, written as each completes into a resumable
+:class:`~gearrattle.store.SweepStore` (dims line × point; coordinates the swept
+quantity, δ or ε, of each point; attributes the parameters and the version). The
+tasks and their inputs do not depend on the back end, so neither does the output.
 """
 
 from __future__ import annotations
@@ -31,7 +39,8 @@ def _cause(msg: str) -> str:
 
 
 def loci(family: str, m: int, beta: float, *, kappa=None, exact=False, deltas=None, events=LINE_EVENTS,
-         digits: int = 20, progress=None) -> list[dict]:
+         digits: int = 20, progress=None, workers: int = 1, scheduler: str | None = None, store: str | None = None,
+         bar: bool = False) -> list[dict]:
     """Every available line of ``family`` for period m at fixed β, as (ε, 4πδ − ε) points.
 
     ``events``: which lines (default :data:`LINE_EVENTS`; the CLI asks for all of
@@ -39,6 +48,12 @@ def loci(family: str, m: int, beta: float, *, kappa=None, exact=False, deltas=No
     points whose orbit fails the a-posteriori check and says how many and why
     (``rejected``, ``rejected_by``), and likewise for points the solver did not find
     (``unsolved``, ``unsolved_by``).
+
+    The exact lines run through the executor (module docstring): ``workers`` local
+    processes or a Dask ``scheduler`` (``bar``: its progress bar, one tick per line);
+    in-process, ``progress(msg)`` is called before each exact point. ``store``: a zarr
+    path that receives each exact line as it completes; a sweep run again with the same
+    arguments and store computes only the lines not yet there.
     """
     m = whole("m", m, 1, 64)
     beta = positive("beta", beta)
@@ -48,6 +63,7 @@ def loci(family: str, m: int, beta: float, *, kappa=None, exact=False, deltas=No
         # 9-14 are organised by (ε, 4πδ − ε) = (0, 16β/m²)); sample densely up to there.
         deltas = np.geomspace(beta * 1e-3, beta * 32 / (math.pi * m * m), 240)
     out = []
+    todo = []  # (index in out, arguments of _exact_line): the exact lines, solved by _exact_sweep
     for event in events:
         for phase in fam.phases:
             if event == "fold" and phase == "out":
@@ -62,7 +78,7 @@ def loci(family: str, m: int, beta: float, *, kappa=None, exact=False, deltas=No
             if not len(fin) and event == "graze":
                 # Even m: the grazing lines (71), (134), (136) are δ = 4β/(πm²) + …, the same
                 # for every ε — no ε solves them at a given δ. Parametrise by ε instead.
-                out += _graze_by_eps(fam, family, m, phase, beta, kappa, exact, digits, progress)
+                out += _graze_by_eps(fam, family, m, phase, beta, kappa, exact, digits, todo, len(out))
                 continue
             if len(fin) and len(fin) < 40:
                 # Grazing lines live in a narrow band of δ: resample it.
@@ -79,12 +95,19 @@ def loci(family: str, m: int, beta: float, *, kappa=None, exact=False, deltas=No
                 line["orbit_exists"] = exists
             out.append(line)
             if exact:
-                out.append(_exact_line(family, m, phase, event, beta, kappa, digits, line_d, eps, line["phase"],
-                                       progress))
+                todo.append((len(out), (family, m, phase, event, beta, kappa, digits, line_d.tolist(), eps.tolist(),
+                                        line["phase"], "eps")))
+                out.append(None)  # filled by the exact sweep below
+    if todo:
+        _exact_sweep(out, todo, dict(family=family, m=m, beta=beta, kappa=kappa, digits=digits, events=list(events),
+                                     deltas=[float(d) for d in deltas]),
+                     progress=progress, workers=workers, scheduler=scheduler, store=store, bar=bar)
+    elif store is not None:
+        raise GearRattleError("store: only the exact sweep (--exact) is written to a store")
     return out
 
 
-def _graze_by_eps(fam, family, m, phase, beta, kappa, exact, digits, progress):
+def _graze_by_eps(fam, family, m, phase, beta, kappa, exact, digits, todo, base):
     """A grazing line sampled in ε (for lines of nearly constant δ), asymptotic and exact."""
     # The lines of period m end on x + y = 4πδ = 16β/m² (section 7.1.3): sample ε below that.
     epss = np.geomspace(16 * beta / m**2 * 1e-3, 16 * beta / m**2 * 0.999, 60)
@@ -93,9 +116,103 @@ def _graze_by_eps(fam, family, m, phase, beta, kappa, exact, digits, progress):
             "x": epss.tolist(), "y": (4 * math.pi * d - epss).tolist(), "parametrised_by": "eps"}
     out = [line]
     if exact:
-        ex = _exact_line(family, m, phase, "graze", beta, kappa, digits, d, epss, phase, progress, free="delta")
-        out.append(ex)
+        todo.append((base + 1, (family, m, phase, "graze", beta, kappa, digits, d.tolist(), epss.tolist(), phase,
+                                "delta")))
+        out.append(None)
     return out
+
+
+def _exact_task(family, m, phase, event, beta, kappa, digits, line_d, eps, label, free):
+    """One exact line: the executor's unit of work (module level: pickled to processes and Dask)."""
+    return _exact_line(family, m, phase, event, beta, kappa, digits, line_d, eps, label, None, free=free)
+
+
+#: The per-line counters of an exact line, kept in the store's chunk marker.
+_COUNTERS = ("event", "phase", "method", "tried", "verified", "rejected", "rejected_by", "unsolved", "unsolved_by",
+             "continued")
+
+
+def _exact_sweep(out, todo, identity, *, progress, workers, scheduler, store, bar):
+    """Solve the exact lines ``todo`` [(index in out, _exact_line arguments)] through the
+    executor, into ``out``; with ``store``, through a resumable SweepStore."""
+    from . import executor
+    keys = [f"line-{j:03d}" for j in range(len(todo))]
+    slot = dict(zip(keys, (i for i, _ in todo)))
+    tasks = list(zip(keys, (args for _, args in todo)))
+    st = None
+    if store is not None:
+        st = _store(store, todo, identity)
+        done = st.done()
+        for key in sorted(done & set(keys)):
+            out[slot[key]] = _read_line(st, key)
+        tasks = [t for t in tasks if t[0] not in done]
+
+    def on_result(key, line):
+        if st is not None:
+            _write_line(st, key, line)
+        out[slot[key]] = line
+
+    def with_progress(*args):  # in-process only: the caller's per-point progress
+        return _exact_line(*args[:10], progress, free=args[10])
+
+    fn = with_progress if workers <= 1 and not scheduler and progress is not None else _exact_task
+    executor.run_tasks(fn, tasks, on_result, workers=workers, scheduler=scheduler, progress=bar,
+                       desc="loci --exact", done=len(todo) - len(tasks))
+
+
+def _store(path, todo, identity):
+    """The SweepStore of an exact sweep: variables delta, eps over (line, point), the swept
+    quantity as a coordinate, one chunk per line."""
+    import json
+
+    import xarray as xr
+
+    from .cli_args import version
+    from .store import SweepStore
+    n = max(len(args[7]) for _, args in todo)
+    swept = np.full((len(todo), n), np.nan)
+    for j, (_, args) in enumerate(todo):
+        vals = args[7] if args[10] == "eps" else args[8]  # δ along the line, or ε (a line parametrised by ε)
+        swept[j, :len(vals)] = vals
+    # What each line is, as an attribute (JSON): zarr v3 has no portable string arrays.
+    lines = [{"event": args[3], "phase": args[9], "swept": "delta" if args[10] == "eps" else "eps"}
+             for _, args in todo]
+    coords = {"line": np.arange(len(todo)), "point": np.arange(n), "swept": (("line", "point"), swept)}
+    attrs = {"gearrattle_version": version(), "command": "loci --exact",
+             **{k: ("none" if v is None else json.dumps(v) if isinstance(v, list) else v) for k, v in identity.items()
+                if k != "deltas"},  # the δ samples are in the identity; the swept coordinate shows them
+             "lines": json.dumps(lines),
+             "description": "exact bifurcation points along each line (loci.py): delta, eps of the verified "
+                            "points, NaN where rejected or not solved; swept = the line's own parameter "
+                            "(attribute lines: its event, phase and which parameter is swept)"}
+    tmpl = xr.Dataset({"delta": (("line", "point"), np.full((len(todo), n), np.nan)),
+                       "eps": (("line", "point"), np.full((len(todo), n), np.nan))}, coords=coords, attrs=attrs)
+    st = SweepStore(path, tmpl, {"line": 1, "point": n}, {"command": "loci --exact", **identity})
+    st.points = n
+    return st
+
+
+def _write_line(st, key, line):
+    j = int(key.split("-")[1])
+    n = len(line["delta"])
+    pad = st.points - n
+    data = {k: (("line", "point"), np.concatenate([np.asarray(line[k], float), np.full(pad, np.nan)])[None, :])
+            for k in ("delta", "eps")}
+    st.write(key, {"line": slice(j, j + 1)}, data, {"points": n, **{k: line[k] for k in _COUNTERS}})
+
+
+def _read_line(st, key) -> dict:
+    """An exact line as :func:`_exact_line` returned it, from the store."""
+    j = int(key.split("-")[1])
+    meta = st.meta(key)
+    ds = st.open().isel(line=j)
+    n = int(meta["points"])
+    dd = np.asarray(ds["delta"].values[:n], float)
+    ee = np.asarray(ds["eps"].values[:n], float)
+    line = {k: meta[k] for k in ("event", "phase", "method")}
+    line.update({"delta": dd.tolist(), "eps": ee.tolist(), "x": ee.tolist(), "y": (4 * math.pi * dd - ee).tolist()})
+    line.update({k: meta[k] for k in _COUNTERS[3:]})
+    return line
 
 
 def _exact_line(family, m, phase, event, beta, kappa, digits, line_d, eps, label, progress, free="eps"):

@@ -117,6 +117,23 @@ CODIM2 = {"curves": [CODIM2_CURVE], "kinds": [str], "delta": NUMBER, "eps": NUMB
           "asymptotic?": {"delta": NUMBER, "eps": NUMBER},
           "organising?": {"limit": [NUMBER], "distance": [NUMBER]}, "note?": str}
 
+#: design's census (design.py, cli_design.census_json): fractions silent / rattle / undecided
+#: with Wilson intervals, each attractor with its event statistics in physical units.
+DESIGN_CENSUS = {"starts": int, "seed": int, "t0": NUMBER, "y_range": [NUMBER], "v_range": [NUMBER], "box": str,
+                 "periods": int, "m_max": int, "chunks": int, "executor": str,
+                 "fractions": {"silent": NUMBER, "rattle": NUMBER, "undecided": NUMBER},
+                 "intervals": {"silent": [NUMBER], "rattle": [NUMBER], "undecided": [NUMBER]},
+                 "attractors": [{"label": str, "type": str, "starts": int, "fraction": NUMBER, "interval": [NUMBER],
+                                 "stable": Null(bool), "orbit": Null(ORBIT), "physical": Null(dict),
+                                 "lyapunov?": NUMBER, "lyapunov_se?": NUMBER}],
+                 "transients": {"count": int, "resolution_periods": int, "rattled_for_bounds": [[NUMBER]],
+                                "onset": [dict],
+                                "rattled_for_periods": Null(dict), "rattled_for_s": Null(dict)},
+                 "undecided": {"count": int, "periods": int, "seconds": NUMBER, "still_rattling": int,
+                               "still_rattling_fraction": NUMBER, "still_rattling_interval": [NUMBER],
+                               "probes": [dict]},
+                 "seconds": NUMBER}
+
 #: The command's own fields, after the envelope.
 COMMANDS = {
     "silent": {"silent": SILENT},
@@ -128,8 +145,10 @@ COMMANDS = {
     "loci": {"family": str, "period": int, "plane": str, "lines": [LINE], "codim2?": [CODIM2]},
     "check": {"family": str, "type": str, "phase": str, "scaling": dict, "deltas": [NUMBER], "digits": int,
               "rows": [dict], "exact": [dict]},
-    # design: the physical inputs under their own key (e.g. "physical"), (δ, ε, β, κ) under params.
-    "design": {"silent": SILENT, "orbits": [ORBIT], "*": object},
+    # design: the physical inputs under their own key (e.g. "physical"), (δ, ε, β, κ) under params;
+    # the answer from the attractor census (null with --no-census).
+    "design": {"silent": SILENT, "orbits": [ORBIT], "census": Null(DESIGN_CENSUS),
+               "rattle": OneOf("yes", "transient", "possible", "not seen", "not run"), "verdict": str, "*": object},
     "compare": {"family": str, "period": int, "rows": [{"period": int, "phase": str, "pwl": Null(ORBIT),
                                                        "impact": Null(ORBIT), "differences?": dict}],
                 "note?": str},
@@ -153,6 +172,21 @@ COMMANDS = {
                "attractors": [{"label": str, "type": str, "orbit": Null(ORBIT), "lyapunov?": NUMBER,
                                "lyapunov_se?": NUMBER}],
                "undecided": int, "store": str, "plot?": str},
+    # diagram (diagram.py): brute-force sweeps (strobe samples per value) and the exact branches over them.
+    "diagram": {"param": OneOf("eps", "delta", "beta", "kappa", "r"), "values": [NUMBER], "settle": int,
+                "samples": int, "backend": OneOf("kernel", "simulate"),
+                "sweeps": [{"direction": OneOf("up", "down"), "start": {"y0": NUMBER, "v0": NUMBER},
+                            "points": [{"value": NUMBER, "y": [Null(NUMBER)], "v": [Null(NUMBER)], "label": str,
+                                        "period": Null(int), "residual": Null(NUMBER), "periods": NUMBER,
+                                        "final": [NUMBER]}]}],
+                "branches": Null([{"type": str, "period": int, "seed": str, "start": NUMBER,
+                                   "points": [{"value": NUMBER, "stable": bool, "y": [NUMBER], "v": [NUMBER],
+                                               "multipliers": [[Null(NUMBER)]], "margin": Null(NUMBER)}],
+                                   "events": [{"kind": OneOf("fold", "period-doubling", "grazing"), "value": NUMBER,
+                                               "exact": str, "at": NUMBER, "y": [NUMBER], "v": [NUMBER],
+                                               "orbit": ORBIT}],
+                                   "ends": [str], "pitchfork?": NUMBER}]),
+                "refused": [{"value": NUMBER, "seed": str, "reason": str}], "store": str, "figure": str},
     "simulate": {"attractor": str, "attractor_reason": str, "status": str,
                  "final": {"t": NUMBER, "y": NUMBER, "dy": NUMBER},
                  "events_total": int, "event_counts": {"*": int}, "classification": dict,
