@@ -64,6 +64,9 @@ BASE = {
     "loci": ["loci"],
     "check": ["check"],
     "compare": ["compare"],
+    "basins": ["basins", "--delta", "2e-3", "--eps", "0.02", "--grid", "2", "2", "--y-range", "-0.1", "0.1",
+               "--v-range", "-0.1", "0.1"],
+    "diagram": ["diagram", "--param", "eps", "--from", "0.012", "--to", "0.013", "--steps", "3"],
 }
 NUMERIC = {
     "simulate": ["--delta", "--eps", "--beta", "--kappa", "--y0", "--v0", "--t0", "--periods", "--rtol",
@@ -74,6 +77,9 @@ NUMERIC = {
     "loci": ["--m", "--beta", "--kappa"],
     "check": ["--m", "--eps1", "--beta1", "--kappa1", "--eps2", "--deltas", "--digits"],
     "compare": ["--delta", "--eps", "--beta", "--kappa", "--m"],
+    "basins": ["--delta", "--eps", "--beta", "--kappa", "--r", "--periods", "--m-max"],
+    "diagram": ["--delta", "--eps", "--beta", "--kappa", "--r", "--from", "--to", "--steps", "--settle",
+                "--samples", "--rtol", "--m-max"],
 }
 SIGNED = {("simulate", "--y0"), ("simulate", "--v0"), ("simulate", "--t0")}
 OPTIONS = [(cmd, opt) for cmd, opts in NUMERIC.items() for opt in opts]
@@ -87,7 +93,7 @@ def bad_values(cmd, opt):
     vals = list(NOT_A_NUMBER)
     if (cmd, opt) not in SIGNED:
         vals += NEGATIVE
-    if not (cmd == "simulate" and opt == "--kappa"):  # simulate --kappa inf: the impacting model
+    if not (cmd in ("simulate", "basins") and opt == "--kappa"):  # --kappa inf: the impacting model
         vals += NOT_FINITE
     return vals
 
