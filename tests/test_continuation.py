@@ -16,6 +16,10 @@ Key verified results (δ = 1e-3 unless said):
 * the period-doubling curve of P(1,1,0) in (ε, β) is the vertical line ε = ε_pd and ends
   where it meets the grazing line: at the β that ``locate`` gives for the graze at that ε
   (measured: equal to 1e-28);
+* the P(2,2,0) branch continued from ε = 0.0135 back down ends at the period doubling it
+  was born in, located on the P(1,1,0) orbit's own system: equal to the parent branch's
+  event to 1e-20 (measured: identical at 30 digits), with no point past it (before the fix
+  it walked on along P(1,1,0) run twice, reported as P(2,2,0));
 * continuation in the restitution r reaches the orbit ``engine.solve`` finds at r = 0.95;
 * ``gearrattle continue --json`` is schema-valid; bad input exits 2 with one line.
 """
@@ -89,6 +93,28 @@ def test_period_doubling_and_switch(switched):
     assert abs(float(tr1.final[1]) - y0) > 1e-8  # not a period-1 orbit
 
 
+@pytest.mark.parametrize("start, past_folds", [("last", False), ("last", True), ("first", False)])
+def test_doubled_branch_ends_at_its_period_doubling(switched, start, past_folds):
+    """Followed back down, P(2,2,0) meets P(1,1,0) run twice at the period doubling: the
+    branch ends there with that event, never a point of P(1,1,0) labelled P(2,2,0). From
+    ε = 0.0135 (the last point) it used to walk on along P(1,1,0) twice; from the first
+    point after the switch (just above the period doubling) the corrector used to fail."""
+    pd = switched.events[0][1]
+    two = [o for _, o in switched.points if o.period == 2]
+    orb2 = two[-1] if start == "last" else two[0]
+    br = continuation.continue_orbit(orb2, "eps", 0.012, past_folds=past_folds)
+    ((kind, value, orb),) = br.events
+    assert kind == "period-doubling" and _rel(value, pd) < 1e-20
+    assert str(orb.type) == "P(1,1,0)" and abs(orb.multipliers[0] + 1) < 1e-20
+    assert br.end.startswith("period doubling at eps = 0.0125663735") and "joins P(1,1,0) at its period doubling" in br.end
+    assert br.points and all(o.period == 2 and float(v) > float(value) for v, o in br.points)
+    for _, o in br.points:  # genuinely period 2: the two impacts are not one period apart
+        evs = o.events()
+        assert abs(evs[1].t - evs[0].t - 1) > 1e-6  # 1.4e-5 at the first point after the switch
+    ((ev, sys),) = br.located  # the event on the period-1 system, as the parent's (for curves, certificates)
+    assert sys.setting.period == 1 and _rel(ev.u[-1], switched.located[0][0].u[-1]) < 1e-20
+
+
 # (family, m, phase, δ, start ε, β, κ, parameter, to, event, locate's given values)
 CASES = [
     ("P10", 1, "out", D, 2e-5, 1e-2, None, "eps", 1e-6, "fold", dict(delta=D, beta=1e-2)),
@@ -159,6 +185,39 @@ def test_cli_continue_json(capsys):
     assert [e["kind"] for e in js["events"]] == ["period-doubling"]
     assert js["branch"][-1]["orbit"]["period"] == 2 and js["branch"][-1]["eps"] == 0.0135
     assert js["curve"]["codim2"][0]["curves"] == ["grazing", "period-doubling"]
+
+
+def test_switch_and_back_pwl():
+    """PWL (κ = 1e6): switching lands on a genuine P(2,2,0) (every event time of the doubled
+    root shifted by N, contact exits included), which comes back to the same period doubling."""
+    br = continuation.continue_orbit(_start(D, 1e-2, 6e-3, kappa=1e6), "eps", 0.0135, switch=True)
+    ((kind, pd, _),) = br.events
+    assert kind == "period-doubling" and br.end.startswith("reached the target")
+    value2, orb2 = br.points[-1]
+    assert orb2.period == 2 and orb2.stable
+    y0, v0 = (float(z) for z in orb2.strobe())
+    tr = simulate(D, float(value2), 6e-3, 1e6, y0=y0, v0=v0, t0=orb2.t0, periods=2)
+    assert max(abs(float(tr.final[1]) - y0), abs(float(tr.final[2]) - v0)) < 1e-12
+    tr1 = simulate(D, float(value2), 6e-3, 1e6, y0=y0, v0=v0, t0=orb2.t0, periods=1)
+    assert abs(float(tr1.final[1]) - y0) > 1e-8
+    back = continuation.continue_orbit(orb2, "eps", 0.012, past_folds=True)
+    ((kind, value, orb),) = back.events
+    assert kind == "period-doubling" and _rel(value, pd) < 1e-20 and orb.period == 1
+    assert all(o.period == 2 and float(v) > float(value) for v, o in back.points)
+
+
+def test_cli_continue_doubled_branch_back_json(capsys, switched):
+    _, orb2 = switched.points[-1]
+    y0, v0 = (repr(float(z)) for z in orb2.strobe())
+    code, out, _ = _cli(capsys, "continue", "--delta", "1e-3", "--eps", "0.0135", "--beta", "1e-2", "--state", y0, v0,
+                        "--period", "2", "--param", "eps", "--to", "0.012", "--json")
+    assert code == 0
+    js = json.loads(out)
+    assert validate(js) == []
+    (ev,) = js["events"]
+    assert ev["kind"] == "period-doubling" and ev["exact"].startswith("0.01256637354328229177594")
+    assert ev["orbit"]["type"] == "P(1,1,0)" and "joins P(1,1,0)" in js["end"]
+    assert all(b["orbit"]["type"] == "P(2,2,0)" and b["eps"] > ev["eps"] for b in js["branch"])
 
 
 @pytest.mark.parametrize("args, says", [

@@ -23,7 +23,10 @@ multipliers never reaches the unit circle (section 6.1.3). The branch ends for a
 stated reason ("end"): --to reached, a grazing, a fold (unless --past-folds), the
 corrector failing repeatedly, the step below its minimum, the parameter leaving its
 range, or --max-steps spent. With --switch the branch goes on along the
-period-doubled orbit (period 2N) after each period doubling.
+period-doubled orbit (period 2N) after each period doubling. A period-2N branch followed
+back to the period doubling it was born in ends there ("joins P(N,...) at its period
+doubling"), the event located on the period-N orbit (its multiplier -1), never walking
+on along the period-N orbit run twice.
 
 The start is the orbit of period --period through --state Y V at --t0 (as for
 `gearrattle orbit`), or a family orbit: --seed-orbit 'P(1,1,0) out'.

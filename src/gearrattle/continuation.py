@@ -38,10 +38,24 @@ so a complex pair of multipliers cannot reach the unit circle.
 the period-N events — and its Jacobian a null vector ξ (the −1 eigenvector, as event
 times and speeds). The corrector from x₂ + aξ on the plane ξ·(x − x₂ − aξ) = 0, the
 parameter free, lands on the doubled branch (the PD is a pitchfork of the doubled map),
-which is then followed like any other.
+which is then followed like any other. Every event time is shifted by N in the second
+copy (impact times; PWL contact entry and exit times).
+
+**Back to the parent.** Followed towards the period doubling it was born in, a
+period-2N branch (an itinerary w + w) meets the period-N orbit run twice — a root of the
+same gluing equations, where the corrector would walk on, or the pitchfork's singular
+Jacobian stops it. Its strobe points X_k and X_{k+N} merge there (the half gap
+X_{k+N} − X_k ~ √|p − p_pd|; the 2N multiplier +1 is the square of the N orbit's −1).
+When the gap vanishes, reverses, or extrapolates (its square linear in p) to 0 within
+the next step, or when the corrector gives up while it shrinks, the branch ends with a
+period-doubling event located on the period-N orbit's own augmented system (f = 0,
+1 + tr M + det M = 0), exactly as on the parent branch: the same value at the working
+digits, the period-N orbit (multiplier −1) as its orbit; no point of the period-N orbit
+is reported as period 2N.
 
 **The end** of a branch has a stated reason: the target value reached, a grazing that
 destroys the itinerary, a fold that turns it back (unless its other side is asked for),
+a period-2N branch joining its period-N parent at a period doubling,
 the corrector failing repeatedly, the step falling below its minimum, the parameter
 leaving its range, or the step budget spent.
 
@@ -378,6 +392,7 @@ class Point:
     tangent: list | None = None
     tests: dict = field(default_factory=dict)
     kind: str | None = None  # for events: fold, period-doubling, grazing, or "a+b" at codimension two
+    system: "System | None" = None  # an event on another system's unknowns (a 2N branch's period doubling)
 
     def values(self, sys: System) -> dict:
         return dict(zip(sys.setting.free, sys.split(self.u)[2]))
@@ -444,6 +459,51 @@ def _turning_near(sys: System, cond: Turning, u, s0):
     return s, y - cond.wall * sh._p(ctx)[2]
 
 
+def _time_indices(sh) -> set:
+    """Indices of the event times among the unknowns (impact times; PWL entry and exit times)."""
+    return {leg.t for leg in sh.legs}
+
+
+def _halves(sys: System):
+    """(N system, time indices) when ``sys`` is a one-parameter branch of a period-2N
+    itinerary that is a period-N one twice (walls w + w), else None: such a branch can meet
+    the period-N orbit run twice, at a period doubling of the period-N orbit."""
+    st = sys.setting
+    h = len(st.walls) // 2
+    if sys.m != 1 or sys.k or st.period % 2 or not h or st.walls[:h] * 2 != st.walls:
+        return None
+    half = Setting(st.walls[:h], st.period // 2, st.base, st.free, st.t0)
+    sysN = System(half)
+    sysN.scale = sys.scale[: sysN.n] + sys.scale[sys.n:]
+    sh = half.shooting(mpmath.fp, [st.base[k] for k in st.free])
+    return sysN, _time_indices(sh)
+
+
+def _half_gap(sys: System, halves, u) -> list:
+    """X_{k+N} − X_k in the unknowns: the second half of a period-2N root minus the first
+    (times less N), scaled; 0 on the period-N orbit run twice."""
+    sysN, times = halves
+    n, N = sysN.n, sys.setting.period // 2
+    return [(float(u[j + n]) - float(u[j]) - (N if j in times else 0)) / sys.scale[j] for j in range(n)]
+
+
+def _gap_norm(sys, halves, u) -> float:
+    return math.sqrt(sum(v * v for v in _half_gap(sys, halves, u)))
+
+
+def _zero_of_square(q0, g0, q1, g1):
+    """Where |g|² (linear in the parameter near a pitchfork) extrapolates to 0 from (q0, |g0|)
+    and (q1, |g1|), when |g| decreases from q0 to q1; else None."""
+    if not g1 < g0:
+        return None
+    return q1 - g1 * g1 * (q1 - q0) / (g1 * g1 - g0 * g0)
+
+
+def _dist(sys, u, v) -> float:
+    """Largest scaled difference of two points' unknowns."""
+    return max(abs(float(u[j]) - float(v[j])) / sys.scale[j] for j in range(sys.size))
+
+
 class Tracer:
     """Pseudo-arclength along sys = 0 (module docstring) with events and a stated end."""
 
@@ -454,6 +514,7 @@ class Tracer:
         self.max_steps, self.ds, self.ds_min, self.ds_max = max_steps, ds, ds_min, ds_max
         self.progress = progress
         self.on_curve = on_curve  # the condition the curve is made of (grazing=True checks for a grazing curve)
+        self._halves = _halves(sys) if on_curve is None else None
 
     @property
     def _grazing_curve(self):
@@ -517,6 +578,10 @@ class Tracer:
             except (_Failed, GearRattleError) as exc:
                 failures += 1
                 ds /= 2
+                if ds < self.ds_min or failures >= 12:
+                    joined = self._join_failed(pts, events)
+                    if joined is not None:
+                        return joined
                 if ds < self.ds_min:
                     return Trace(pts, events, f"the step fell below its minimum ({self.ds_min:g}) at "
                                  f"{self.name()} = {float(a.u[gi]):.12g}: {exc}", sys)
@@ -531,6 +596,9 @@ class Tracer:
                     failures += 1
                     ds /= 2
                     if ds < self.ds_min:
+                        joined = self._join_failed(pts, events)
+                        if joined is not None:
+                            return joined
                         return Trace(pts, events, f"the itinerary breaks near {self.name()} = "
                                      f"{float(a.u[gi]):.12g} ({adm.message}) and the tangency could not be "
                                      "located", sys)
@@ -544,6 +612,18 @@ class Tracer:
                 return Trace(pts, events, f"grazing at {self._at(ev)}: the itinerary of {sys.setting.type} is "
                              f"destroyed beyond it ({what})", sys, ev)
             b = Point(ub, orb, tb, _tests(orb))
+            if self._halves is not None:
+                joined = self._join(pts, events, a, b)
+                if joined == "retry":  # b is past the period doubling but it could not be located
+                    failures += 1
+                    ds /= 2
+                    if ds < self.ds_min:
+                        return Trace(pts, events, f"the branch meets the period-{sys.setting.period // 2} orbit "
+                                     f"run twice between {self.name()} = {float(a.u[gi]):.10g} and "
+                                     f"{float(b.u[gi]):.10g}, but its period doubling could not be located", sys)
+                    continue
+                if joined is not None:
+                    return joined
             found = []
             for kind in self.watch:
                 if kind == "grazing":
@@ -586,6 +666,109 @@ class Tracer:
                 self.progress(float(b.u[gi]))
         return Trace(pts, events, f"the step budget ({self.max_steps} steps) ran out at {self.name()} = "
                      f"{float(pts[-1].u[gi]):.12g}", sys)
+
+    # -- a period-2N branch joining the period-N orbit run twice ---------------------------
+
+    def _join(self, pts, events, a, b):
+        """The end of a period-2N branch at the period doubling it was born in.
+
+        There the strobe points X_k and X_{k+N} merge: the half gap g = X_{k+N} − X_k
+        (:func:`_half_gap`) shrinks like √|p − p_pd| (a pitchfork of the doubled map; the
+        multiplier +1 there is the square of the period-N orbit's −1), and beyond it the
+        corrector lands on the period-N orbit run twice (g = 0: a root of the same gluing
+        equations) or on the branch's other half (g reversed). Any of these, or g² linear
+        in p reaching 0 within the next step, ends the branch: the period doubling is
+        located on the period-N orbit's own augmented system (f = 0, 1 + tr M + det M = 0,
+        the parameter free), exactly as on the period-N branch. Returns a Trace, "retry"
+        (the step is past it but it was not located) or None (carry on)."""
+        sys, H = self.sys, self._halves
+        gi = sys.n + self.goal
+        ga, gb = _half_gap(sys, H, a.u), _half_gap(sys, H, b.u)
+        Ga, Gb = math.sqrt(sum(v * v for v in ga)), math.sqrt(sum(v * v for v in gb))
+        qa, qb = float(a.u[gi]), float(b.u[gi])
+        merged = Gb < 1e-12
+        crossed = not merged and sum(x * y for x, y in zip(ga, gb)) < 0
+        qstar = _zero_of_square(qa, Ga, qb, Gb)
+        approaching = (not merged and not crossed and qstar is not None and abs(qstar - qb) <= abs(qb - qa))
+        if not (merged or crossed or approaching):
+            return None
+        step = _dist(sys, a.u, b.u)
+        if approaching:
+            if self.to is not None and (qstar - self.to) * (qb - self.to) < 0:
+                return None  # the target comes first
+            seeds, near = [(b, qstar), (b, qb)], (b, Gb)
+        else:
+            prev = _zero_of_square(float(pts[-2].u[gi]), _gap_norm(sys, H, pts[-2].u), qa, Ga) if len(pts) > 1 else None
+            seeds = ([(b, qb)] if merged else []) + [(a, q) for q in (qstar, prev, qa) if q is not None]
+            near = (a, Ga)
+        ev = self._locate_join(seeds, near, step)
+        if ev is None:
+            return "retry" if not approaching else None
+        q_pd = float(ev.u[-1])
+        if self.to is not None and (q_pd - self.to) * (qb - self.to) < 0 and approaching:
+            return None  # the target comes first: reached by a later step
+        if self.to is not None and (q_pd - self.to) * (qa - self.to) < 0:
+            return self._finish(pts, events, a, b.u)
+        if approaching:
+            pts.append(b)
+            if self.progress is not None:
+                self.progress(qb)
+        return self._joined(pts, events, ev)
+
+    def _join_failed(self, pts, events):
+        """The corrector gave up near the period doubling (the pitchfork's singular Jacobian):
+        locate it from the last points, when they approach the period-N orbit run twice."""
+        if self._halves is None:
+            return None
+        sys, H = self.sys, self._halves
+        gi = sys.n + self.goal
+        a = pts[-1]
+        Ga, qa = _gap_norm(sys, H, a.u), float(a.u[gi])
+        seeds, step = [(a, qa)], 0.0
+        if len(pts) > 1:
+            p0 = pts[-2]
+            q = _zero_of_square(float(p0.u[gi]), _gap_norm(sys, H, p0.u), qa, Ga)
+            if q is None:
+                return None  # not approaching
+            seeds.insert(0, (a, q))
+            step = _dist(sys, p0.u, a.u)
+        ev = self._locate_join(seeds, (a, Ga), step)
+        if ev is None or (self.to is not None and (float(ev.u[-1]) - self.to) * (qa - self.to) < 0):
+            return None
+        return self._joined(pts, events, ev)
+
+    def _locate_join(self, seeds, near, step):
+        """The period doubling of the period-N orbit from seeds [(point of the 2N branch,
+        parameter)]: the two halves averaged, Newton on the augmented period-N system. It
+        must lie by the point ``near`` = (point, |g| there): within 3 (|g| + step) of it."""
+        sys, (sysN, times) = self.sys, self._halves
+        n, N = sysN.n, sys.setting.period // 2
+        aug = sysN.with_conditions(Multiplier(1))
+        c, Gc = near
+        for p, q in seeds:
+            x = [(p.u[j] + p.u[j + n] - (N if j in times else 0)) / 2 for j in range(n)]
+            try:
+                with mpmath.workdps(self.digits + 10):
+                    u = self._solve_square(aug, x + [mpmath.mpf(q)])
+                # The period-N orbit twice, against the point it should lie by.
+                twice = [u[j % n] + (N if j >= n and j % n in times else 0) for j in range(2 * n)] + [u[n]]
+                if _dist(sys, c.u, twice) > 3 * (Gc + step) + 1e-9:
+                    continue
+                orb, _ = aug.exact_orbit(u, self.digits)
+            except (_Failed, GearRattleError, ValueError, ZeroDivisionError):
+                continue
+            if orb is not None:
+                return Point(u, orb, None, _tests(orb), "period-doubling", system=sysN)
+        return None
+
+    def _joined(self, pts, events, ev):
+        sys = self.sys
+        typeN = ev.system.setting.type
+        events.append(ev)
+        why = (f"period doubling at {self.name()} = {float(ev.u[-1]):.12g}: the branch joins {typeN} at its "
+               f"period doubling (the strobe points X_k and X_k+{sys.setting.period // 2} merge: {sys.setting.type} "
+               f"becomes {typeN} run twice, a pitchfork of the doubled map)")
+        return Trace(pts, events, why, sys, ev)
 
     # -- events ------------------------------------------------------------------------------
 
@@ -764,10 +947,11 @@ def continue_orbit(orbit: ExactOrbit, param: str, to: float, *, switch=False, pa
         tr = tracer.run(first)
         points += [(p.u[-1], p.orbit) for p in (tr.points if not points else tr.points[1:])]
         events += [(e.kind, e.u[-1], e.orbit) for e in tr.events]
-        located += [(e, tr.sys) for e in tr.events]
+        located += [(e, e.system or tr.sys) for e in tr.events]
         steps_left -= len(tr.points)
         ev = tr.last_event
-        if not (switch and ev is not None and ev.kind == "period-doubling"):
+        if not (switch and ev is not None and ev.kind == "period-doubling" and ev.system is None):
+            # (a period doubling with its own system is where a 2N branch joins its period-N parent)
             return Branch(param, points, events, tr.end, located)
         if 2 * tr.sys.setting.period > max_period:
             return Branch(param, points, events, f"{tr.end}; not switched onto period {2 * tr.sys.setting.period} "
@@ -787,7 +971,9 @@ def _switch(sys: System, ev: Point, tracer: Tracer, steps_left):
     setting2 = sys.setting.doubled()
     x, _, q = sys.split(ev.u)
     n, N = sys.n, sys.setting.period
-    x2 = list(x) + [x[j] + (N if j % sys.stride == 0 else 0) for j in range(n)]
+    # Every event time shifts by N (PWL: contact entry and exit times, not every fourth unknown).
+    times = _time_indices(sys.setting.shooting(mpmath.fp, [float(v) for v in q]))
+    x2 = list(x) + [x[j] + (N if j in times else 0) for j in range(n)]
     sys2 = System(setting2)
     sys2.scale = sys.scale[:n] * 2 + sys.scale[n:]
     sh2 = setting2.shooting(mpmath.fp, [float(v) for v in q])
@@ -813,8 +999,7 @@ def _switch(sys: System, ev: Point, tracer: Tracer, steps_left):
                 last = str(exc)
                 continue
             # A genuine period-2N orbit: its two halves differ (not the period-N orbit twice).
-            gap = max(abs(float(ub[j + n] - ub[j]) - (N if j % sys.stride == 0 else 0)) / sys.scale[j]
-                      for j in range(n))
+            gap = max(abs(float(ub[j + n] - ub[j]) - (N if j in times else 0)) / sys.scale[j] for j in range(n))
             if gap < 1e-7:
                 last = "the corrector fell back onto the period-N orbit"
                 continue
@@ -824,6 +1009,13 @@ def _switch(sys: System, ev: Point, tracer: Tracer, steps_left):
                 continue
             direction = [float(ub[j]) / sys2.scale[j] - z2[j] for j in range(sys2.size)]
             t = _tangent(sys2, ub, direction)
+            # Near the pitchfork p − p_pd ~ a² (a the amplitude along ξ): the tangent is nearly
+            # along ξ and its parameter component, 2ca·da, below the float64 noise of the
+            # tangent (a stiff PWL contact); moving away from the period doubling it has the
+            # sign of p − p_pd. A wrong sign would read as a fold at the next step.
+            side = float(ub[-1]) - float(q[0])
+            if side * t[-1] < 0 and abs(t[-1]) < 0.1:
+                t[-1] = -t[-1]
             return t2, Point(ub, orb, t, _tests(orb))
     raise _Failed(last or "no period-doubled orbit near the period doubling")
 

@@ -758,7 +758,12 @@ def follow(orb, spec, value, lo, hi, seed="") -> dict:
             halves.append(([(value, orb, st0)], []))
             ends.append(f"not continued: {exc}")
             continue
-        pts, end = [], br.end
+        pts, end, events = [], br.end, br.events
+        # A 2N branch followed back to the period doubling it was born in ends there, the event
+        # located on the period-N orbit (continuation.py): closed by that point (_join_pitchforks).
+        parent = bool(events) and events[-1][0] == "period-doubling" and 2 * events[-1][2].period == orb.period
+        if parent:
+            events = events[:-1]
         for v, o in br.points:
             if not lo - tol <= float(v) <= hi + tol:
                 end = f"left the range [{lo:g}, {hi:g}] of the diagram at {param} = {float(v):.10g}"
@@ -770,7 +775,9 @@ def follow(orb, spec, value, lo, hi, seed="") -> dict:
                 joined[len(halves)] = True
                 break
             pts.append((float(v), o, st))
-        evs = _place(br.events, pts, hi - lo, orb.params.beta, terminal=end == br.end)
+        if parent and end == br.end:
+            joined[len(halves)] = True
+        evs = _place(events, pts, hi - lo, orb.params.beta, terminal=end == br.end and not parent)
         halves.append((pts, evs))
         ends.append(end)
     (pd, ed), (pu, eu) = halves
