@@ -1,7 +1,9 @@
 """Benchmarks of the compiled event kernel (issue 11, item 6), against baselines measured here.
 
-Targets: batch ≥ 1e7 boundary events/s on 2 cores, both models (baseline: the numpy
-``simulate_batch`` on the same starts, same run); one trajectory ≥ 1000× scipy
+Targets: batch ≥ 1e7 boundary events/s on 2 cores, both models (baseline: the same kernel
+interpreted, ``run_kernel(flavour="python")``, on the first ``N_PY`` of the starts, in
+events/s — simulate_batch runs on the compiled kernel itself, so it is no baseline any
+more); one trajectory ≥ 1000× scipy
 ``solve_ivp`` DOP853 with regime-switching terminal events at rtol 1e-10 (Fig. 17,
 200 periods), at ≤ 1e-12 error against the 30-digit reference. Compilation is excluded
 (one warm-up call; numba caches it on disk anyway). The load average is reported with
@@ -23,7 +25,9 @@ import numpy as np
 
 from bench.bench_simulate import B, D, E, K, PERIODS, V0, _best, _err, _scipy_run
 from gearrattle.kernel import run_kernel
-from gearrattle.simulation import simulate, simulate_batch
+from gearrattle.simulation import simulate
+
+N_PY = 200  # starts of the interpreted baseline (its events/s do not depend on how many)
 
 SCIPY_RTOL = 1e-10  # the issue's baseline tolerance for this target
 
@@ -44,9 +48,9 @@ def run() -> list[dict]:
     v0 = rng.uniform(-1e-3, 1e-3, N)
     for label, kappa in (("pwl", K), ("impacting", None)):
         run_kernel(D, E, B, kappa, y0=y0[:8], v0=v0[:8], periods=1)  # compile / load cache
-        t_np, br = _best(lambda: simulate_batch(D, E, B, kappa, y0=y0, v0=v0, periods=50,
-                                                workers=workers), repeat=2)
-        evs_np = br.n_events.sum() / t_np
+        t_np, br = _best(lambda: run_kernel(D, E, B, kappa, y0=y0[:N_PY], v0=v0[:N_PY], periods=50,
+                                            flavour="python"), repeat=2)
+        evs_np = br.n_boundary_events.sum() / t_np
         # CPU time of the one-thread prange loop (the batch's own code path): what one core
         # does, whatever else runs on the machine.
         best = math.inf
@@ -65,8 +69,8 @@ def run() -> list[dict]:
             evs = kr.n_boundary_events.sum() / t_k
             rows.append(dict(name=f"kernel_batch_{label}_1e4_traj_events_per_s_threads{th}",
                              value=evs, unit="events/s", baseline=evs_np, ratio=evs / evs_np,
-                             target=f">= 1e7 events/s on 2 cores (baseline: simulate_batch "
-                                    f"workers={workers}; {_load()})"))
+                             target=f">= 1e7 events/s on 2 cores (baseline: the python flavour, "
+                                    f"{N_PY} starts; {_load()})"))
     for label, kappa in (("pwl", K), ("impacting", None)):
         ref = simulate(D, E, B, kappa, y0=0.0, v0=V0, periods=PERIODS, precision=30).final
         one = lambda: run_kernel(D, E, B, kappa, y0=[0.0], v0=[V0], periods=PERIODS,  # noqa: E731

@@ -13,7 +13,11 @@ Key verified results:
 - the Jacobian product (flow Jacobians × saltations, eqs. 45, 47, 49-52) is the derivative
   of the final state in the start, checked by central differences with error scaling;
 - the parallel and serial loops agree exactly; permanent contact and sticking are flagged
-  as the scalar engine flags them; numba is not imported by the CLI.
+  as the scalar engine flags them; numba is not imported by the CLI;
+- strobe samples at k + φ (``strobe_phase``) are the trajectory's state there; event
+  counts per strobe interval (``interval_counts``) bin the recorded events; an impacting
+  start at rest on a wall the drive pushes into starts stuck (as a 1e-300 impact would
+  end); after a release from sticking the run stays between the walls.
 Compilation is cached on disk (numba cache=True), so only the first run pays it.
 """
 
@@ -214,3 +218,104 @@ def test_cli_does_not_import_numba():
                           "print('numba' in sys.modules)"], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == "False"
+
+
+@pytest.mark.parametrize("case", ["pwl_fig17", "impact_fig17", "pwl_soft"])
+def test_strobe_phase_samples_at_k_plus_phi(case):
+    """strobe_phase=φ: samples at k + φ, the trajectory's own state there (to 1e-12), in
+    the compiled and the interpreted flavour alike; the default k_lo is the last ones."""
+    p = CASES[case]
+    n, per, phi = 6, 12, 0.3712
+    y0, v0, t0 = _starts(p, n, seed=11)
+    res = run_kernel(**p, y0=y0, v0=v0, t0=t0, periods=per, strobe=per, strobe_phase=phi,
+                     flavour="compiled")
+    py = run_kernel(**p, y0=y0, v0=v0, t0=t0, periods=per, strobe=per, strobe_phase=phi,
+                    flavour="python")
+    np.testing.assert_allclose(res.strobe, py.strobe, rtol=0, atol=1e-12 * p["beta"] * 1e3)
+    for i in range(n):
+        tr = simulate(**p, y0=y0[i], v0=v0[i], t0=t0[i], periods=per)
+        k_lo = int(res.k_lo[i])
+        assert k_lo + per - 1 + phi <= t0[i] + per < k_lo + per + phi
+        vscale = max(abs(float(e[3])) for e in tr.events) if tr.events else 1.0
+        for j in range(per):
+            tj = k_lo + j + phi
+            if tj < t0[i]:
+                assert np.isnan(res.strobe[i, j]).all()
+                continue
+            y, v = tr.at(tj)
+            assert abs(res.strobe[i, j, 0] - y) <= 1e-12 * p["beta"]
+            assert abs(res.strobe[i, j, 1] - v) <= 1e-12 * max(vscale, abs(v))
+    with pytest.raises(GearRattleError, match="strobe_phase"):
+        run_kernel(D, E, B, K, y0=[0.0], strobe=2, strobe_phase=1.0)
+
+
+@pytest.mark.parametrize("case", ["pwl_nonconvex", "impact_r09"])
+def test_interval_counts_bin_the_events(case):
+    """interval_counts=True: events per strobe interval [T_{j−1}, T_j) per COUNT_COLUMNS,
+    the recorded events binned by time (as census._per_period bins them); same in python."""
+    p = CASES[case]
+    n, per, phi = 8, 20, 0.25
+    y0, v0, t0 = _starts(p, n, seed=5)
+    kw = dict(y0=y0, v0=v0, t0=t0, periods=per, strobe=per, strobe_phase=phi, events=100_000,
+              interval_counts=True)
+    res = run_kernel(**p, **kw, flavour="compiled")
+    ic = res.interval_counts
+    assert ic.shape == (n, per, len(COUNT_COLUMNS)) and ic.sum() > 50
+    for i in range(n):
+        ref = np.zeros_like(ic[i])
+        for (t, kind, side, _v) in res.events(i):
+            j = math.floor(t - phi - res.k_lo[i]) + 1
+            if 0 <= j < per:
+                ref[j, COUNT_COLUMNS.index(kind + ("+" if side > 0 else "-"))] += 1
+        np.testing.assert_array_equal(ic[i], ref)
+    py = run_kernel(**p, **kw, flavour="python")
+    np.testing.assert_array_equal(py.interval_counts, ic)
+    # Without events kept, the same counts (the inline counting path).
+    lean = run_kernel(**p, y0=y0, v0=v0, t0=t0, periods=per, strobe=per, strobe_phase=phi,
+                      interval_counts=True)
+    np.testing.assert_array_equal(lean.interval_counts, ic)
+    np.testing.assert_array_equal(lean.counts, res.counts)
+    np.testing.assert_array_equal(lean.n_events_total, res.n_events_total)
+    assert run_kernel(**p, y0=y0, v0=v0, periods=2).interval_counts is None
+
+
+@pytest.mark.parametrize("eps", [E, 2e-3], ids=["held", "released"])
+def test_impacting_start_at_rest_on_a_wall_starts_stuck(eps):
+    """y = ±β, y' = 0 with the drive pushing into the wall: stuck from the start (no
+    event), the same run as a start hitting the wall at 1e-300 (impact, then stick) less
+    those two events; ε < 4πδ holds it for ever (permanent), ε > 4πδ releases it."""
+    t0 = 0.1  # F(t0) > 0 in both cases: 4πδ + ε cos 2πt0 > 0
+    per = 5
+    a = run_kernel(D, eps, B, None, y0=[B], v0=[0.0], t0=t0, periods=per, events=50,
+                   parallel=False)
+    b = run_kernel(D, eps, B, None, y0=[B], v0=[1e-300], t0=t0, periods=per, events=52,
+                   parallel=False)
+    assert a.status_text(0) == "ok" and a.n_events_total[0] == b.n_events_total[0] - 2
+    assert [e[1:3] for e in b.events(0)[:2]] == [("impact", 1), ("stick", 1)]
+    assert a.events(0) == b.events(0)[2:]
+    np.testing.assert_array_equal(a.final, b.final)
+    assert bool(a.permanent[0]) == (eps < 4 * math.pi * D)
+    if eps > 4 * math.pi * D:
+        assert a.events(0)[0][1:3] == ("release", 1)
+    # Pulled off the wall (F < 0 at +β, ε > 4πδ): free flight from rest, no stick, and
+    # it stays between the walls (the rest-on-a-wall step of _freeplay_leg).
+    c = run_kernel(D, 2e-3, B, None, y0=[B], v0=[0.0], t0=0.5, periods=2, events=10,
+                   parallel=False)
+    assert c.counts[0, COUNT_COLUMNS.index("stick+")] == 0 and abs(c.final[0, 1]) <= B
+    assert c.events(0)[0][1:3] == ("impact", 1)
+    py = run_kernel(D, eps, B, None, y0=[B], v0=[0.0], t0=t0, periods=per, events=50,
+                    flavour="python")
+    np.testing.assert_array_equal(py.final, a.final)
+
+
+def test_release_from_sticking_stays_between_the_walls():
+    """After a release (y = ±β, y' = 0, F turning away) the next crossing is found: the
+    envelopes alone touch the wall at σ = 0 and, at HEAD before this test, 6 of these
+    2000 runs left through +β (|y| up to 2β)."""
+    rng = np.random.default_rng(0)
+    n = 2000
+    res = run_kernel(D, 1e-3, B, None, y0=rng.uniform(-B, B, n), v0=rng.uniform(-1e-3, 1e-3, n),
+                     periods=100, r=0.8, strobe=100)
+    assert res.counts[:, 8:].sum() > 100  # releases
+    assert (res.status == 0).all()
+    assert np.abs(res.final[:, 1]).max() <= B and np.nanmax(np.abs(res.strobe[:, :, 0])) <= B

@@ -21,12 +21,15 @@ output arrays and their interpretation (:class:`KernelResult`). simulate(), the 
 and the census all run on it. numba is imported on the first compiled call only;
 ``import gearrattle.kernel`` stays cheap.
 
-The legs are the closed-form flows that derive/ emits (``generated/model_math.py``:
-``freeplay_state``, ``contact_plus_state``, ``contact_minus_state``, the flow
-Jacobians, ``impact_saltation_*_r``, ``silent_offset``/``silent_amplitude``), compiled
-as they are: each is rebound to a φ₃ (``gearrattle.special.phi3_float``) compiled from
-the same code, so no formula is transcribed here. Every leg is evaluated from its entry
-point, so no error accumulates inside a leg.
+The legs are the closed-form flows that derive/ emits (``generated/model_math.py``, the
+table :data:`_FLOWS`): freeplay split per leg — ``freeplay_leg_entry`` once at the leg's
+entry, ``freeplay_leg_state`` at each evaluation (one sin/cos pair, φ₃, no pow; it returns
+cos/sin 2π(t0+s) too, so F(t) comes free) — ``contact_plus_state``,
+``contact_minus_state``, the flow Jacobians, ``impact_saltation_*_r``,
+``silent_offset``/``silent_amplitude``, compiled as they are: each is rebound to a φ₃
+(``gearrattle.special.phi3_float``) compiled from the same code, so no formula is
+transcribed here. Every leg is evaluated from its entry point, so no error accumulates
+inside a leg. P, the parameters and derived constants (layout ``P_*``), is a tuple.
 
 No crossing is stepped over. The certificate of each branch, and why it suffices:
 
@@ -37,7 +40,14 @@ No crossing is stepped over. The certificate of each branch, and why it suffices
   quadratic envelopes y_k + v_kσ + a_{min,max}σ²/2 give the earliest and latest time of
   each crossing; a level the earliest-time envelope cannot reach inside the window is not
   crossed there. When the turning point's height is ambiguous, y' (monotone, y'' > 0) is
-  solved for its zero in the bracket the envelopes give and y is evaluated there.
+  solved for its zero in the bracket the envelopes give (:func:`_turning_point`), and the
+  iteration stops at the first iterate that decides the side: y < −β there (the downward
+  crossing comes by it, the upward one after), or y' ≤ 0 and y − y'²/(2a_min) > −β (the
+  minimum stays above −β).
+* **freeplay from rest on a wall** (release after sticking, or a start there pulled off
+  it): the envelopes touch the wall at σ = 0 and exclude nothing, so first a step over
+  which the wall-side acceleration ±y'' ≤ ±F(t0) + (±F'(t0) + 2δF₀)σ + F₂σ²/2 stays
+  negative (y leaves the wall and cannot return), short of the far wall.
 * **freeplay, general** (``amin ≤ 0``): the same envelopes still bound y, so the step to
   the first time either envelope can touch ±β is *safe* (no crossing inside it). A crossing
   is accepted only in a bracket [earliest, latest] on which y' provably keeps its sign
@@ -58,14 +68,16 @@ No crossing is stepped over. The certificate of each branch, and why it suffices
   run (flag ``permanent``).
 * **sticking** (impacting model): a rebound whose excursion v²/2a is below the resolution
   of y near β is the Zeno limit of r < 1: held on the wall while the drive pushes into it,
-  released where ±F(t) changes sign (needs ε > 4πδ, never under eq. 23).
+  released where ±F(t) changes sign (needs ε > 4πδ, never under eq. 23). A start at rest
+  on a wall the drive pushes into (y = ±β, y' = 0, ±F(t0) > 0) starts stuck.
 
 Crossing times come from safeguarded Halley / degree-5 Taylor iterations whose acceptance
 tests scale with the flavour's ulp, so the compiled and interpreted float64 flavours agree
 to rounding and the mpmath flavour converges to its own precision.
 
 Outputs per trajectory: final (t, y, y'), status, event counts per kind and wall
-(:data:`COUNT_COLUMNS`), stroboscopic samples (y, y') at integer t from a given k, and
+(:data:`COUNT_COLUMNS`), optionally per strobe interval, stroboscopic samples (y, y') at
+t = k + φ from a given k (φ = ``strobe_phase``, 0 by default), and
 optionally the product of flow Jacobians and saltation matrices (eqs. 45, 47, 49-52; the
 PWL field is continuous across |y| = β, so its saltations are the identity), kept
 normalised with its log-scale apart (Lyapunov exponents over 10⁶ periods overflow
@@ -123,12 +135,12 @@ _FOUND, _NONE, _STALL, _PERM = 0, 1, 2, 3
 
 # Layout of the parameter vector P handed to every compiled function.
 (P_D, P_E, P_B, P_K, P_R, P_F0, P_FMIN, P_F1, P_F2, P_F3, P_FOURPID, P_TWOPI, P_K2, P_OMEGA,
- P_HALF, P_POFF, P_PAMP, P_IMPACT, P_PI) = range(19)
-_NP = 19
+ P_HALF, P_POFF, P_PAMP, P_IMPACT, P_PI, P_SPH) = range(20)
+_NP = 20  # P_SPH: the strobe phase φ (samples at k + φ), set by run_kernel
 
 # Generated flows, bound to their compiled versions by compile_kernel() (numba resolves
 # globals when it compiles, i.e. at the first call, after the binding).
-_fp = _cp = _cm = _fpj = _cj = _salt_p = _salt_m = None
+_cp = _cm = _fpj = _cj = _salt_p = _salt_m = None
 _fpe = _fpl = None
 
 
@@ -209,7 +221,12 @@ def _contact_state(sgn, t0, s, y0, v0, P):
 def _state(regime, t, s, y, v, P):
     """(y, y') at t + s on the leg of ``regime`` entered at t in (y, v)."""
     if regime == FREEPLAY:
-        return _fp(t, s, y, v, P[P_D], P[P_E])
+        # The leg-split flow (two sin/cos pairs, no pow) rather than freeplay_state (six
+        # pow calls): what strobe-heavy runs (the census) evaluate at every sample.
+        d, e = P[P_D], P[P_E]
+        yr, vr, _c, _sn = _fpe(t, y, v, d, e)
+        yy, vv, _c, _sn = _fpl(t, s, yr, vr, d, e)
+        return yy, vv
     if regime == CONTACT_PLUS or regime == CONTACT_MINUS:
         return _contact_state(regime, t, s, y, v, P)
     return y, v  # stuck: the wall holds the state
@@ -257,7 +274,7 @@ def _dv(gp, gpp, step, v):
 
 
 def _root(mode, sgn, t0, y0, v0, P, lo, hi, s, scale, lo_sign):
-    """Safeguarded Halley iteration for a zero of g in [lo, hi] (simulation._Engine._root).
+    """Safeguarded Halley iteration for a zero of g in [lo, hi] (g from :func:`_ev3`).
 
     Returns (ok, s, v) with v the velocity at the zero.
     """
@@ -293,7 +310,7 @@ def _root(mode, sgn, t0, y0, v0, P, lo, hi, s, scale, lo_sign):
 
 
 def _taylor_root(mode, sgn, level, sgnF, k2, t0, y0, v0, P, lo, hi, s, lo_sign):
-    """Zero of g in [lo, hi] by local degree-5 Taylor steps (simulation._Engine._taylor_root).
+    """Zero of g in [lo, hi] by local degree-5 Taylor steps (g, g' from :func:`_ev2`).
 
     g and g' from the flow, g⁽ⁿ⁾ = ±F⁽ⁿ⁻²⁾ − δg⁽ⁿ⁻¹⁾ − 2κg⁽ⁿ⁻²⁾ from the regime ODE; a step
     is accepted when the truncation |g⁽⁶⁾|Δ⁶/720 moves the zero by ≲ ulp(t) and g' by
@@ -372,6 +389,50 @@ def _taylor_root(mode, sgn, level, sgnF, k2, t0, y0, v0, P, lo, hi, s, lo_sign):
     return False, s, 0.0
 
 
+def _turning_point(t0, yr, vr, P, lo, hi, level, amin):
+    """The turning point y' = 0 of a convex freeplay leg in [lo, hi] (:func:`_root`'s
+    Halley iteration, mode 0), stopping as soon as the side is decided.
+
+    Returns (code, s): 1 converged, s the turning point; 2: y(s) < level (the downward
+    crossing of the level comes by s, the upward one after it); 3: y' ≤ 0 and
+    y − y'²/(2 a_min) > level at s, i.e. the minimum of y (y'' ≥ a_min > 0 on the window)
+    stays above the level; 0 failed.
+    Why: the side is all the leg needs, and most iterates decide it before convergence.
+    """
+    tol = _ACCEPT
+    ulp_tol = 8 * _ULP
+    s = (lo + hi) / 2
+    for _ in range(200):
+        g, gp, gpp, y, v = _ev3(0, 1, t0, s, yr, vr, P)
+        if y < level:  # strictly: [lo, s] then holds the one downward crossing only
+            return 2, s
+        if v <= 0 and y - v * v / (2 * amin) > level:
+            return 3, s
+        if g == 0:
+            return 1, s
+        if g < 0:
+            lo = s
+        else:
+            hi = s
+        step = _INF
+        if gp != 0:
+            newt = -g / gp
+            den = 1 - newt * gpp / (2 * gp)
+            step = newt / den if den > 0.5 else newt  # Halley; Newton if unsafe
+        new = s + step
+        bisected = False
+        if not (lo < new < hi):
+            new = (lo + hi) / 2
+            step = new - s
+            bisected = True
+        if not bisected and (abs(step) <= tol or abs(step) <= ulp_tol * abs(s)):
+            return 1, new
+        if hi - lo <= ulp_tol * abs(hi):
+            return 1, new
+        s = new
+    return 0, s
+
+
 # --------------------------------------------------------------------------- freeplay leg
 def _freeplay_guess(t0, sk, yk, vk, ck, sn, level, lo, hi, P):
     """Start of the crossing iteration: the undamped surrogate of eq. (16), ≤ 4 Newton steps.
@@ -425,19 +486,47 @@ def _freeplay_root(t0, yr, vr, level, side, lo, hi, guess, lo_sign, P):
     return _FOUND, s, side, v
 
 
-def _freeplay_leg(t0, y0, v0, s_end, P):
+def _freeplay_leg(t0, y0, v0, yr, vr, ck, sn, s_end, P):
     """First crossing |y| = β of the freeplay leg (t0, y0, v0), eq. (16), by s_end.
 
     Returns (outcome, s, side, v); with outcome _STALL, ``side`` is the status code.
     Envelopes over windows of _WINDOW + 4|y'_k|/F_min periods, as the scalar engine.
     The flow is evaluated from the leg's reduced entry (yr, vr) (``freeplay_leg_entry``,
     derive/model.py ``freeplay_leg_split``): its t0-dependent part once per leg, so an
-    evaluation costs one sin/cos pair, φ₃ and a few products.
+    evaluation costs one sin/cos pair, φ₃ and a few products. The caller passes that
+    entry with the phase cos/sin 2πt0 it returns (why: after an impact the same call
+    gives F(t0) for the sticking test, one cos less per impact).
     """
     d, e, b = P[P_D], P[P_E], P[P_B]
-    yr, vr, ck, sn = _fpe(t0, y0, v0, d, e)
     F0, Fmin = P[P_F0], P[P_FMIN]
     sk, yk, vk = 0.0, y0, v0
+    if vk == 0 and (yk == b or yk == -b):
+        # At rest on a wall (a release, or a start there pulled off it): the envelopes touch
+        # the wall at σ = 0 and exclude nothing (_first_pos_root(0, 0, ·) = ∞ would wrongly
+        # say "no crossing"). With y'(0) = 0, |y'(τ)| ≤ F₀τe^{δτ} ≤ 2F₀τ (δτ ≤ ln 2), so the
+        # wall-side acceleration w = ±y'' ≤ q(τ) = w₀ + q₁τ + F₂τ²/2, w₀ = ±F(t0),
+        # q₁ = ±F'(t0) + 2δF₀, F₂ ≥ |F''|. While q < 0, y moves off the wall and cannot
+        # come back: w₀ < 0 gives that up to q's first root; w₀ = 0 to rounding (a release at
+        # the computed zero of F) with q₁ < 0 up to −2q₁/F₂. Half that, and short of the far
+        # wall (|y''| ≤ 2F₀: reaching it takes ≥ √(2β/F₀)), is stepped over: no crossing.
+        side = 1.0 if yk == b else -1.0
+        w0 = side * (P[P_FOURPID] + e * ck)
+        q1 = side * (-P[P_TWOPI] * e * sn) + 2 * d * F0
+        sig = 0.0
+        if w0 < 0:
+            sig = _first_pos_root(w0, q1, P[P_F2] / 2) / 2
+        elif w0 <= 64 * _ULP * F0 and q1 < 0:
+            sig = -q1 / P[P_F2] if P[P_F2] > 0 else _INF
+        if sig > 0:
+            far = math.sqrt(b / F0)
+            if far < sig:
+                sig = far
+            if d * sig > 0.69:
+                sig = 0.69 / d
+            if sig >= s_end:
+                return _NONE, 0.0, 0, 0.0
+            sk = sig
+            yk, vk, ck, sn = _fpl(t0, sk, yr, vr, d, e)
     win_k = 4 / Fmin if Fmin > 0 else 0.0
     guard = 0
     while True:
@@ -487,10 +576,19 @@ def _freeplay_leg(t0, y0, v0, s_end, P):
                     else:
                         if hi > w_end:
                             hi = w_end
-                        ok, sm, _vm = _root(0, 1, t0, yr, vr, P, lo, hi, (lo + hi) / 2, 1.0, -1)
-                        if not ok:
+                        tp, sm = _turning_point(t0, yr, vr, P, lo, hi, -b, amin)
+                        if tp == 0:
                             return _STALL, 0.0, _ST_TURN, 0.0
-                    if sm >= w_end:
+                        if tp == 2:  # y(sm) < −β: the first crossing of −β comes by sm
+                            side = -1
+                            hi_cap = sm
+                        elif tp == 3:  # y stays above −β: go on from sm, still descending
+                            sk = sm
+                            yk, vk, ck, sn = _fpl(t0, sk, yr, vr, d, e)
+                            continue
+                    if side == -1:
+                        pass
+                    elif sm >= w_end:
                         ye, ve, ce, se = _fpl(t0, w_end, yr, vr, d, e)
                         if ye > -b:
                             if capped:
@@ -627,8 +725,9 @@ def _contact_general(sgn, t0, y0, v0, s_end, entry, P):
         gb, gpb, gppb, yb, vb = _ev3(1, sgn, t0, b_, y0, v0, P)
         hh = b_ - a
         G4, G5 = _contact_bounds(ga, gpa, hh, P)
-        err_g = G4 * hh**4.0 / 384
-        err_gp = G5 * hh**4.0 / 384
+        h2 = hh * hh  # products, not pow: hh**4.0 is a pow call on this loop
+        err_g = G4 * (h2 * h2) / 384
+        err_gp = G5 * (h2 * h2) / 384
         at_zero = ga == 0
         resolved = False
         if gb < 0:
@@ -675,7 +774,7 @@ def _contact_leg(sgn, t0, y0, v0, s_end, entry, P):
             G4, _G5 = _contact_bounds(0.0, gp0, ss, P)
             mn = gp0 if gp0 < gpe else gpe
             # Two-zero Hermite certificate; 1e-9 margin covers rounding in g'.
-            if ss > 0 and mn > G4 * ss**3.0 / 96 * (1 + 1e-9):
+            if ss > 0 and mn > G4 * (ss * ss * ss) / 96 * (1 + 1e-9):
                 if ss > s_end:
                     return _NONE, 0.0, 0, 0.0
                 return _FOUND, ss, sgn, vs
@@ -716,21 +815,36 @@ def _leg_jacobian(regime, s, P):
 
 
 def _strobe_leg(regime, base, t, s, y, v, P, i, k_lo, strobe):
-    """Samples at the integer times of the leg [base + t, base + t + s)."""
+    """Samples at the times k + φ (k an integer, φ = P[P_SPH]) of the leg [base + t, base + t + s)."""
     ns = strobe.shape[1]
     if ns == 0:
         return
+    ph = P[P_SPH]
     k_first = k_lo[i] - base  # strobe index 0, relative to base
-    kk = int(math.ceil(t))  # int: an index, also where math.ceil returns a number (mpmath)
+    kk = int(math.ceil(t - ph))  # int: an index, also where math.ceil returns a number (mpmath)
     if kk < k_first:
         kk = k_first
     last = k_first + ns - 1
-    while kk <= last and kk < t + s:
-        yy, vv = _state(regime, t, kk - t, y, v, P)
+    # (kk − t) + φ: with φ = 0 exactly the offset kk − t of integer samples.
+    while kk <= last and kk + ph < t + s:
+        yy, vv = _state(regime, t, (kk - t) + ph, y, v, P)
         j = kk - k_first
         strobe[i, j, 0] = yy
         strobe[i, j, 1] = vv
         kk += 1
+
+
+def _count_interval(i, code, base, tn, P, k_lo, icnt):
+    """Event ``code`` at base + tn into its strobe interval j: [T_{j−1}, T_j), T_j = k_lo + j + φ
+    (the period that leads to sample j)."""
+    j = (base - k_lo[i]) + int(math.floor(tn - P[P_SPH])) + 1
+    if 0 <= j < icnt.shape[1]:
+        icnt[i, j, code] += 1
+
+
+def _keeps(ev_t):
+    """Whether events are recorded at all (the interpreted flavours: :func:`_keeps_rows`)."""
+    return ev_t.shape[1] > 0
 
 
 def _record(i, code, time, vel, counts, ev_t, ev_code, ev_v, ev_n):
@@ -765,6 +879,10 @@ class _Rows:
         self.cap = cap
 
 
+def _keeps_rows(ev_t):
+    return ev_t.cap > 0
+
+
 def _record_rows(i, code, time, vel, counts, ev_t, ev_code, ev_v, ev_n):
     counts[i, code] += 1
     n = ev_n[i]
@@ -781,7 +899,7 @@ def _record_leg_rows(i, base, t, regime, y, v, lg_f, lg_i, lg_n):
 
 
 def _run_one(i, P, t0, y0, v0, t_end, max_events, k_lo, strobe, final, counts, status,
-             perm, want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n, lg_f, lg_i, lg_n):
+             perm, want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n, lg_f, lg_i, lg_n, icnt):
     """Trajectory i from (t0, y0, v0) to t_end, event by event.
 
     Time is kept as base (an integer) + t with t ∈ [0, 1): the forcing has period 1 and
@@ -796,6 +914,12 @@ def _run_one(i, P, t0, y0, v0, t_end, max_events, k_lo, strobe, final, counts, s
     t, y, v = t0 - base, y0, v0
     if impacting:
         regime = FREEPLAY
+        # At rest on a wall the drive pushes into: stuck from the start (no impact), as a
+        # rebound would end (Zeno limit) — why: free flight from there leaves |y| ≤ β.
+        if v == 0 and (y == b or y == -b):
+            side0 = 1 if y == b else -1
+            if side0 * _forcing(P, t) > 0:
+                regime = STUCK_PLUS if side0 > 0 else STUCK_MINUS
     elif y > b or (y == b and (v > 0 or (v == 0 and _forcing(P, t) > 0))):
         regime = CONTACT_PLUS
     elif y < -b or (y == -b and (v < 0 or (v == 0 and _forcing(P, t) < 0))):
@@ -803,6 +927,14 @@ def _run_one(i, P, t0, y0, v0, t_end, max_events, k_lo, strobe, final, counts, s
     else:
         regime = FREEPLAY
     entry = regime != FREEPLAY and (y == b or y == -b)
+    # Why these two flags: with no strobe samples or no events kept (the batch, most of
+    # the census) the calls that would do nothing are skipped (+10 % events/s PWL).
+    want_strobe = strobe.shape[1] > 0
+    have_entry = False  # (yr, vr, ck, sn): the next freeplay leg's entry, when known
+    yr, vr, ck, sn = y, v, 1.0, 0.0
+    keep_ev = _keeps(ev_t)
+    want_icnt = icnt.shape[1] > 0
+    n_rec = 0
     n_ev = 0
     stuck_events = 0
     st = _ST_OK
@@ -816,7 +948,10 @@ def _run_one(i, P, t0, y0, v0, t_end, max_events, k_lo, strobe, final, counts, s
             if impacting and ((y == b and v > 0) or (y == -b and v < 0)):
                 out, s, side, vs = _FOUND, 0.0, (1 if y == b else -1), v
             else:
-                out, s, side, vs = _freeplay_leg(t, y, v, s_end, P)
+                if not have_entry:
+                    yr, vr, ck, sn = _fpe(t, y, v, P[P_D], P[P_E])
+                out, s, side, vs = _freeplay_leg(t, y, v, yr, vr, ck, sn, s_end, P)
+            have_entry = False
         elif regime == CONTACT_PLUS or regime == CONTACT_MINUS:
             out, s, side, vs = _contact_leg(regime, t, y, v, s_end, entry, P)
         else:
@@ -828,14 +963,16 @@ def _run_one(i, P, t0, y0, v0, t_end, max_events, k_lo, strobe, final, counts, s
             if out == _PERM:
                 is_perm = True
             # Leg outlasts the run: the end state from the leg's entry.
-            _strobe_leg(regime, base, t, s_end, y, v, P, i, k_lo, strobe)
+            if want_strobe:
+                _strobe_leg(regime, base, t, s_end, y, v, P, i, k_lo, strobe)
             if want_jac:
                 a0, a1, a2, a3 = _leg_jacobian(regime, s_end, P)
                 J0, J1, J2, J3 = a0 * J0 + a1 * J2, a0 * J1 + a1 * J3, a2 * J0 + a3 * J2, a2 * J1 + a3 * J3
             y, v = _state(regime, t, s_end, y, v, P)
             t = t_end - base
             break
-        _strobe_leg(regime, base, t, s, y, v, P, i, k_lo, strobe)
+        if want_strobe:
+            _strobe_leg(regime, base, t, s, y, v, P, i, k_lo, strobe)
         if want_jac:
             a0, a1, a2, a3 = _leg_jacobian(regime, s, P)
             J0, J1, J2, J3 = a0 * J0 + a1 * J2, a0 * J1 + a1 * J3, a2 * J0 + a3 * J2, a2 * J1 + a3 * J3
@@ -861,9 +998,19 @@ def _run_one(i, P, t0, y0, v0, t_end, max_events, k_lo, strobe, final, counts, s
         sidx = 0 if side > 0 else 1
         if regime == FREEPLAY:
             if impacting:
-                _record(i, sidx, base + tn, vs, counts, ev_t, ev_code, ev_v, ev_n)
+                if keep_ev:
+                    _record(i, sidx, base + tn, vs, counts, ev_t, ev_code, ev_v, ev_n)
+                else:
+                    counts[i, sidx] += 1
+                    n_rec += 1
+                if want_icnt:
+                    _count_interval(i, sidx, base, tn, P, k_lo, icnt)
                 vout = -r * vs
-                a_push = side * _forcing(P, tn)
+                # The next leg's entry, computed here: its cos 2πtn is the one _forcing
+                # would compute (the same angle 2π·tn), so F(tn) costs nothing more.
+                yr, vr, ck, sn = _fpe(tn, side * b, vout, P[P_D], P[P_E])
+                have_entry = True
+                a_push = side * (P[P_FOURPID] + P[P_E] * ck)
                 if want_jac:
                     if side > 0:
                         a0, a1, a2, a3 = _salt_p(tn, vs, P[P_D], P[P_E], r)
@@ -872,22 +1019,47 @@ def _run_one(i, P, t0, y0, v0, t_end, max_events, k_lo, strobe, final, counts, s
                     J0, J1, J2, J3 = a0 * J0 + a1 * J2, a0 * J1 + a1 * J3, a2 * J0 + a3 * J2, a2 * J1 + a3 * J3
                 # Chattering below the resolution of y near β: sticking (Zeno limit of r < 1).
                 if a_push > 0 and vout * vout <= 2 * a_push * 64 * _ULP * b:
-                    _record(i, 6 + sidx, base + tn, 0.0, counts, ev_t, ev_code, ev_v, ev_n)
+                    if keep_ev:
+                        _record(i, 6 + sidx, base + tn, 0.0, counts, ev_t, ev_code, ev_v, ev_n)
+                    else:
+                        counts[i, 6 + sidx] += 1
+                        n_rec += 1
+                    if want_icnt:
+                        _count_interval(i, 6 + sidx, base, tn, P, k_lo, icnt)
                     regime = STUCK_PLUS if side > 0 else STUCK_MINUS
                     t, y, v = tn, side * b, 0.0
+                    have_entry = False
                 else:
                     t, y, v = tn, side * b, vout
             else:
-                _record(i, 2 + sidx, base + tn, vs, counts, ev_t, ev_code, ev_v, ev_n)
+                if keep_ev:
+                    _record(i, 2 + sidx, base + tn, vs, counts, ev_t, ev_code, ev_v, ev_n)
+                else:
+                    counts[i, 2 + sidx] += 1
+                    n_rec += 1
+                if want_icnt:
+                    _count_interval(i, 2 + sidx, base, tn, P, k_lo, icnt)
                 regime = CONTACT_PLUS if side > 0 else CONTACT_MINUS
                 t, y, v = tn, side * b, vs
                 entry = True
         elif regime == CONTACT_PLUS or regime == CONTACT_MINUS:
-            _record(i, 4 + sidx, base + tn, vs, counts, ev_t, ev_code, ev_v, ev_n)
+            if keep_ev:
+                _record(i, 4 + sidx, base + tn, vs, counts, ev_t, ev_code, ev_v, ev_n)
+            else:
+                counts[i, 4 + sidx] += 1
+                n_rec += 1
+            if want_icnt:
+                _count_interval(i, 4 + sidx, base, tn, P, k_lo, icnt)
             regime = FREEPLAY
             t, y, v = tn, side * b, vs
         else:
-            _record(i, 8 + sidx, base + tn, 0.0, counts, ev_t, ev_code, ev_v, ev_n)
+            if keep_ev:
+                _record(i, 8 + sidx, base + tn, 0.0, counts, ev_t, ev_code, ev_v, ev_n)
+            else:
+                counts[i, 8 + sidx] += 1
+                n_rec += 1
+            if want_icnt:
+                _count_interval(i, 8 + sidx, base, tn, P, k_lo, icnt)
             regime = FREEPLAY
             t, y, v = tn, side * b, 0.0
         if want_jac:
@@ -896,13 +1068,16 @@ def _run_one(i, P, t0, y0, v0, t_end, max_events, k_lo, strobe, final, counts, s
             if mx > 1e100 or (0 < mx < 1e-100):
                 J0, J1, J2, J3 = J0 / mx, J1 / mx, J2 / mx, J3 / mx
                 lg += math.log(mx)
+    if not keep_ev:
+        ev_n[i] = n_rec
     tf = base + t
     final[i, 0] = tf
     final[i, 1] = y
     final[i, 2] = v
-    # The last sample of a run ending on an integer time is its final state.
-    if strobe.shape[1] > 0 and tf == math.floor(tf):
-        j = int(tf) - k_lo[i]
+    # The last sample of a run ending on a strobe time k + φ is its final state.
+    fr = t - P[P_SPH]
+    if strobe.shape[1] > 0 and fr == math.floor(fr):
+        j = base + int(fr) - k_lo[i]
         if 0 <= j < strobe.shape[1]:
             strobe[i, j, 0] = y
             strobe[i, j, 1] = v
@@ -914,18 +1089,20 @@ def _run_one(i, P, t0, y0, v0, t_end, max_events, k_lo, strobe, final, counts, s
 
 
 def _loop_parallel(P, t0, y0, v0, t_end, max_events, k_lo, strobe, final, counts, status, perm,
-                   want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n, lg_f, lg_i, lg_n):
+                   want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n, lg_f, lg_i, lg_n, icnt):
     for i in _prange(len(t0)):
         _run_one(i, P, t0[i], y0[i], v0[i], t_end[i], max_events, k_lo, strobe, final, counts,
-                 status, perm, want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n, lg_f, lg_i, lg_n)
+                 status, perm, want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n, lg_f, lg_i, lg_n,
+                 icnt)
 
 
 def _loop_serial(P, t0, y0, v0, t_end, max_events, k_lo, strobe, final, counts, status, perm,
-                 want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n, lg_f, lg_i, lg_n):
+                 want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n, lg_f, lg_i, lg_n, icnt):
     # Why a serial twin: a parallel region costs ~10 µs to start, a single short run less.
     for i in range(len(t0)):
         _run_one(i, P, t0[i], y0[i], v0[i], t_end[i], max_events, k_lo, strobe, final, counts,
-                 status, perm, want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n, lg_f, lg_i, lg_n)
+                 status, perm, want_jac, jac, jlog, ev_t, ev_code, ev_v, ev_n, lg_f, lg_i, lg_n,
+                 icnt)
 
 
 _prange = range  # numba.prange once compiled
@@ -981,7 +1158,6 @@ def _float_constants(code):
 
 #: The kernel's global name → the generated flow (generated/model_*.py) bound to it.
 _FLOWS = {
-    "_fp": "freeplay_state",
     "_fpe": "freeplay_leg_entry",
     "_fpl": "freeplay_leg_state",
     "_cp": "contact_plus_state",
@@ -1107,11 +1283,13 @@ class Flavour:
     prec: int | None = None
 
     def params(self, delta, eps, beta, kappa, r):
-        """P of this flavour: a float64 array (compiled) or a list of numbers."""
-        if self.name == "compiled":
-            return _params_vector(delta, eps, beta, kappa, r)
-        if self.name == "python":
-            return _params_vector(delta, eps, beta, kappa, r).tolist()
+        """P of this flavour: a tuple of floats (compiled, python) or of mpmath numbers.
+
+        Why a tuple: numba passes it by value (a UniTuple in registers), where an array is
+        reference counted — increfed before every non-inlined call of the flows (measured
+        +13 % PWL, +17 % impacting events/s)."""
+        if self.name in ("compiled", "python"):
+            return tuple(_params_vector(delta, eps, beta, kappa, r).tolist())
         from .generated import model_mpmath as gmp
 
         # _params_vector's own code on mpmath numbers (float → mpf in this namespace); the
@@ -1121,7 +1299,7 @@ class Flavour:
             d, e, k = P[P_D], P[P_E], P[P_K]
             P[P_POFF] = gmp.silent_offset(d, k)
             P[P_PAMP] = gmp.silent_amplitude(d, e, k)
-        return [self.num(x) for x in P]  # π (an mpmath constant) and the flags as numbers too
+        return tuple(self.num(x) for x in P)  # π (an mpmath constant), the flags as numbers too
 
     def state(self, regime, t, s, y, v, P):
         """(y, y') at t + s on the leg of ``regime`` entered at t in (y, v) (:func:`_state`)."""
@@ -1175,7 +1353,7 @@ def get_flavour(name: str | None = None) -> Flavour:
         from .generated import model_math as gm
 
         bind = {k: getattr(gm, f) for k, f in _FLOWS.items()}
-        bind.update(np=_Lists(0.0), _prange=range, _record=_record_rows,
+        bind.update(np=_Lists(0.0), _prange=range, _record=_record_rows, _keeps=_keeps_rows,
                     _record_leg=_record_leg_rows)
         fl = Flavour("python", _rebind(lambda f: f, bind), float)
     elif name == "mpmath":
@@ -1186,7 +1364,8 @@ def get_flavour(name: str | None = None) -> Flavour:
         prec = mpmath.mp.prec
         bind = {k: getattr(gmp, f) for k, f in _FLOWS.items()}
         bind.update(math=_MpMath(mpmath), np=_Lists(mpmath.mpf(0)), float=mpmath.mpf,
-                    _prange=range, _record=_record_rows, _record_leg=_record_leg_rows, _ACCEPT=mpmath.mpf(2) ** (-(prec // 3) - 2),
+                    _prange=range, _record=_record_rows, _keeps=_keeps_rows,
+                    _record_leg=_record_leg_rows, _ACCEPT=mpmath.mpf(2) ** (-(prec // 3) - 2),
                     _ULP=mpmath.mpf(2) ** -prec)
         fl = Flavour("mpmath", _rebind(lambda f: f, bind), mpmath.mpf, prec)
     else:
@@ -1206,7 +1385,7 @@ class KernelResult:
     ``final`` (n, 3): t, y, y' at the end; ``status`` (n,): index into :data:`STATUS`;
     ``permanent`` (n,): permanent contact proven (PWL) or stuck on +β for ever
     (impacting); ``counts`` (n, 10): events per kind and wall, :data:`COUNT_COLUMNS`;
-    ``strobe`` (n, m, 2): (y, y') at t = k_lo + j (NaN where the run does not reach);
+    ``strobe`` (n, m, 2): (y, y') at t = k_lo + j + φ (NaN where the run does not reach);
     ``k_lo`` (n,); ``jacobian`` (n, 2, 2) normalised product of flow Jacobians and
     saltations, the true product being exp(``jacobian_log``)·``jacobian``; ``events``:
     the first events per trajectory as (time, code, velocity) arrays, code = 2·kind +
@@ -1234,6 +1413,9 @@ class KernelResult:
     flavour: str = "compiled"
     #: P, the flavour's parameter vector the run used (what Flavour.state needs).
     P: object = None
+    #: (n, strobe, 10) events per strobe interval and :data:`COUNT_COLUMNS` (run_kernel's
+    #: ``interval_counts``): interval j is [T_{j−1}, T_j), T_j the time of sample j.
+    interval_counts: np.ndarray | None = None
 
     @property
     def n_boundary_events(self) -> np.ndarray:
@@ -1268,7 +1450,10 @@ class KernelResult:
 
 
 def _params_vector(delta, eps, beta, kappa, r):
-    """P for the compiled functions: the constants _Engine.__init__ derives, in float64."""
+    """The parameter vector P (layout ``P_*``) in float64: δ, ε, β, κ, r and the constants
+    derived from them once per run — the forcing bounds F₀, F_min, F₁…F₃ of the
+    certificates, 4πδ, 2π, 2κ, ω (eq. 29), π/ω and the silent solution (eqs. 19-21).
+    :meth:`Flavour.params` turns it into the flavour's tuple."""
     from .generated import model_math as gm
 
     pi = math.pi
@@ -1302,12 +1487,16 @@ def run_kernel(delta: float = FIG17["delta"], eps: float = FIG17["eps"], beta: f
                jacobian: bool = False, events: int = 0, legs: int = 0,
                max_events: int = 10_000_000, parallel: bool | None = None,
                threads: int | None = None, flavour: str | None = None,
-               trim: bool = False) -> KernelResult:
+               trim: bool = False, strobe_phase: float = 0.0,
+               interval_counts: bool = False) -> KernelResult:
     """Advance every start (t0, y0, v0) for ``periods`` periods with the event kernel.
 
     ``y0``, ``v0``, ``t0`` broadcast to one shape (v0 defaults to 2πδ, the Fig. 17
     start). ``strobe``: the number of stroboscopic samples kept per trajectory, at the
-    integers k = ``strobe_from``, … (default: the last ``strobe`` integers up to the end).
+    times k + φ, k = ``strobe_from``, … (default: the last ``strobe`` such times up to the
+    end), φ = ``strobe_phase`` ∈ [0, 1) (the Poincaré section 2πt ≡ 2πφ of the forcing).
+    ``interval_counts``: also count the events per strobe interval, j ↦ [T_{j−1}, T_j) with
+    T_j = k_lo + j + φ the time of sample j (:attr:`KernelResult.interval_counts`).
     ``jacobian``: record the Jacobian product (for :meth:`KernelResult.lyapunov`).
     ``events``, ``legs``: how many events and legs to record per trajectory (the counts
     are kept anyway). ``parallel`` (default: more than one start) spreads the starts over
@@ -1336,14 +1525,21 @@ def run_kernel(delta: float = FIG17["delta"], eps: float = FIG17["eps"], beta: f
     for j in {0, i_lo, i_hi, int(np.argmax(np.abs(t0a)))}:
         _validate(delta, eps, beta, kappa, y0[j], v0[j], t0a[j], periods, r)
     strobe, events, legs = int(strobe), int(events), int(legs)
+    phase = float(strobe_phase)
+    if not (0.0 <= phase < 1.0):
+        raise GearRattleError(f"strobe_phase must be in [0, 1), got {strobe_phase!r}")
     if strobe < 0 or events < 0 or legs < 0:
         raise GearRattleError(f"strobe, events and legs must be counts >= 0, got {strobe}, "
                               f"{events}, {legs}")
     fl = get_flavour(flavour)
     P = fl.params(delta, eps, beta, kappa, r)
+    if phase != 0.0:
+        # The mpmath flavour takes φ as given (a number of the caller's precision).
+        sph = strobe_phase if fl.name == "mpmath" else phase
+        P = P[:P_SPH] + (fl.num(sph),) + P[P_SPH + 1:]
     t_end = t0a + float(periods)
     if strobe_from is None:
-        k_lo = np.floor(t_end).astype(np.int64) - (strobe - 1)
+        k_lo = np.floor(t_end - phase).astype(np.int64) - (strobe - 1)
     else:
         k_lo = np.broadcast_to(np.asarray(strobe_from, dtype=np.int64), (n,)).copy()
     # Numbers of the flavour: float64 arrays compiled; Python floats (lists) interpreted,
@@ -1368,12 +1564,14 @@ def run_kernel(delta: float = FIG17["delta"], eps: float = FIG17["eps"], beta: f
     jac = np.zeros((n, 4) if jacobian else (1, 4), dtype=dt)
     jlog = np.zeros(n if jacobian else 1, dtype=dt)
     head = (st, final, counts, status, perm, bool(jacobian), jac, jlog)
+    icnt = np.zeros((n, strobe, len(COUNT_COLUMNS)) if interval_counts else (1, 0, len(COUNT_COLUMNS)),
+                    dtype=np.int64)
     if fl.name != "compiled":
         # Interpreted: events and legs as rows of lists, then into arrays as long as the
         # longest record (``events``, ``legs`` are caps here, nothing is allocated ahead).
         evr, lgr, ev_n, lg_n = _Rows(n, events), _Rows(n, legs), [0] * n, [0] * n
         fl.ns["_loop_serial"](P, t0l, y0, v0, t_end_l, int(max_events), k_lo_l, *head,
-                              evr, None, None, ev_n, lgr, None, lg_n)
+                              evr, None, None, ev_n, lgr, None, lg_n, icnt)
         ev_n, lg_n = np.array(ev_n, dtype=np.int64), np.array(lg_n, dtype=np.int64)
         me = max(len(r) for r in evr.rows) if trim else events
         ml = max(len(r) for r in lgr.rows) if trim else legs
@@ -1396,7 +1594,7 @@ def run_kernel(delta: float = FIG17["delta"], eps: float = FIG17["eps"], beta: f
         lg_f = np.zeros((n, legs, 3))
         lg_i = np.zeros((n, legs, 2), dtype=np.int64)
         lg_n = np.zeros(n, dtype=np.int64)
-        outs = (*head, ev_t, ev_code, ev_v, ev_n, lg_f, lg_i, lg_n)
+        outs = (*head, ev_t, ev_code, ev_v, ev_n, lg_f, lg_i, lg_n, icnt)
         ks = compile_kernel()
         if parallel is None:
             parallel = n > 1
@@ -1416,4 +1614,5 @@ def run_kernel(delta: float = FIG17["delta"], eps: float = FIG17["eps"], beta: f
                         k_lo=k_lo, jacobian=jac.reshape(-1, 2, 2) if jacobian else None,
                         jacobian_log=jlog if jacobian else None, event_time=ev_t,
                         event_code=ev_code, event_velocity=ev_v, n_events_total=ev_n,
-                        leg_f=lg_f, leg_i=lg_i, n_legs=lg_n, flavour=fl.name, P=P)
+                        leg_f=lg_f, leg_i=lg_i, n_legs=lg_n, flavour=fl.name, P=P,
+                        interval_counts=icnt if interval_counts else None)
