@@ -200,3 +200,59 @@ def test_resume_reuses_the_seed_attractors(tmp_path, three):
     assert res["computed"] == res["chunks"] - 1 and os.stat(side).st_mtime_ns == stamp
     np.testing.assert_array_equal(res["labels"].values, three["labels"].values)
     assert res["names"] == three["names"]
+
+
+def test_last_event_and_event_statistics():
+    """census_chunk's per-start event statistics agree with the exact simulator's events:
+    the time of the last boundary event, the events, the impacts and their largest speed
+    (counting the wall rule's impact at t0); the batch back end (no event times) gives
+    the end of that event's period."""
+    _, _, Y, V = grid_starts(5, 4, (-0.12, 0.12), (-0.25, 0.25))
+    spec = dict(delta=P3.delta, eps=P3.eps, beta=P3.beta, kappa=None, r=R3, t0=0.0, periods=400, m_max=6)
+    out = census_chunk(spec, Y, V)
+    bat = census_chunk({**spec, "backend": "batch"}, Y, V)
+    np.testing.assert_array_equal(bat["events"], out["events"])
+    assert np.all(np.isnan(bat["speed_mean"]))
+    for i in range(Y.size):
+        tr = simulate(P3.delta, P3.eps, P3.beta, None, y0=Y[i], v0=V[i], t0=0.0, periods=out["periods"][i], r=R3)
+        bnd = [e for e in tr.events if e[1] in ("impact", "contact_entry", "contact_exit")]
+        hits = [abs(float(e[3])) for e in bnd if e[1] != "contact_exit"]
+        assert out["events"][i] == len(bnd) and out["hits"][i] == len(hits)
+        assert out["speed_max"][i] == pytest.approx(max(hits), rel=1e-9)
+        assert out["speed_mean"][i] == pytest.approx(sum(hits) / len(hits), rel=1e-9)
+        # (A silent start chatters onto +β: its last impact ends a Zeno sequence, ~1e-9 apart.)
+        assert out["last_event"][i] == pytest.approx(float(bnd[-1][0]), abs=1e-7)
+        assert out["last_event"][i] <= bat["last_event"][i] <= out["last_event"][i] + 1
+    quiet = census_chunk({**spec, "periods": 20}, np.array([0.12]), np.array([0.0]))  # resting on +β
+    assert quiet["events"][0] == 0 and np.isnan(quiet["last_event"][0]) and np.isnan(quiet["speed_max"][0])
+
+
+def test_slow_transients_with_elastic_impacts_are_decided():
+    """δ = 1e-2, ε = 2e-2, β = 0.12, r = 1 (issue 11): contraction only e^(−δ/2) per period.
+    Starts of the 12 × 12 grid that were undecided after the default 2000 periods: three
+    converge on P(1,2,0) at its multipliers' rate but outside its tiny contraction ball
+    (labelled "converging" at the end of the budget), and starts chattering down onto +β
+    (r = 1: they never stick) are "chatter", silent. Checked by running on: the first
+    reach the orbit to 1e-9, the others keep bouncing on +β only, lower and lower."""
+    from gearrattle.census import BACKENDS, HOW, Attractor, _distance
+    from gearrattle.kernel import run_kernel
+    _, _, Y, V = grid_starts(12, 12, (-0.12, 0.12), (-0.25, 0.25))
+    sel = np.array([0, 11, 14, 3, 113, 137])
+    spec = dict(delta=P.delta, eps=P.eps, beta=P.beta, kappa=None, r=1.0, t0=0.0, periods=2000, m_max=12)
+    out = census_chunk(spec, Y[sel], V[sel])
+    types = [a["type"] for a in out["attractors"]]
+    np.testing.assert_array_equal(out["how"], [HOW["converging"]] * 3 + [HOW["chatter"]] * 3)
+    assert [types[j] for j in out["code"]] == ["P(1,2,0)"] * 3 + ["silent"] * 3
+    scale = np.array([P.beta, 2 * math.pi * P.beta])
+    for i in range(sel.size):
+        y, v, t = out["final"][i, 0], out["final"][i, 1], out["periods"][i]
+        if i < 3:
+            res = run_kernel(P.delta, P.eps, P.beta, None, y0=[y], v0=[v], t0=t, periods=3000, r=1.0)
+            a = Attractor.from_dict(out["attractors"][out["code"][i]])
+            assert _distance(a, res.final[:, 1:], scale)[0] < 1e-9
+        else:  # 200 periods on (the kernel back end: events per period and their largest speed)
+            S, C, status, Q = BACKENDS["kernel"](P, 1.0, np.array([y]), np.array([v]), t, 200)
+            assert status[0] == 0 and np.all(C[0, :, 1] == 0) and np.all(C[0, :, 0] == C[0, :, 2])  # +β only
+            assert np.all(C[0, :, 0] > 0) and np.all(P.beta - S[0, :, 0] < 1e-4 * P.beta)
+            u = Q["speed_max"][0]
+            assert u[-50:].max() < u[:50].max() < out["speed_max"][i]

@@ -205,3 +205,24 @@ def test_attractor_statistics_in_physical_units():
     assert st["events_per_period"] == 1.0 and st["speed_mean"] == pytest.approx(0.2) and st["speed_max"] == 0.3
     assert st["rattle_hz"] == pytest.approx(30.0) and st["impact_speed_max_mps"] == pytest.approx(0.3 * 0.05 * 30)
     assert _attractor_stats(None, {"type": "silent"}, [], None, None, 0.0, g) is None
+
+
+def test_rattle_durations_are_exact():
+    # A silent start rattled until its last boundary event (census_chunk's last_event): the
+    # same time as the exact simulator's last contact event from that start, and the census
+    # run of design counts its impacts over that rattle.
+    from gearrattle.design import census
+    from gearrattle.params import Params
+    from gearrattle.simulation import simulate
+    nd = from_physical(**(SI | dict(damping=0.3)))
+    p = Params(nd["delta"], nd["eps"], nd["beta"], nd["kappa"])
+    c = census(p, starts=8, m_max=4, gearbox=Gearbox(**(SI | dict(damping=0.3))))
+    tr = c.transients()
+    assert tr and c.count("silent") == 8
+    for i in tr:
+        run = simulate(p.delta, p.eps, p.beta, p.kappa, y0=c.y0[i], v0=c.v0[i], t0=0.0, periods=c.ran[i])
+        bnd = [e for e in run.events if e[1] in ("contact_entry", "contact_exit")]
+        assert c.rattled_for[i] == pytest.approx(float(bnd[-1][0]), abs=1e-9)
+        st = c.transient[i]
+        assert st["impacts"] == sum(e[1] == "contact_entry" for e in run.events)
+        assert st["rattle_hz"] == pytest.approx(30 * st["impacts"] / c.rattled_for[i])

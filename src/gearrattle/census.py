@@ -2,7 +2,8 @@
 
 A set of starts (a grid over (y, y') at the forcing phase t0, or seeded random draws) is
 advanced by a back end (:data:`BACKENDS`; by default the compiled event kernel,
-:func:`gearrattle.kernel.run_kernel`, ``_CHECK_EVERY`` periods per call), so that every
+:func:`gearrattle.kernel.run_kernel`, ``_CHECK_EVERY`` periods per call, more for rows
+with many events per period), so that every
 trajectory leaves its stroboscopic samples X_k = (y, y')(t0 + k) and its events per
 period. Each start gets one verdict:
 
@@ -20,7 +21,25 @@ period. Each start gets one verdict:
   ``SETTLE_DAMPING_TIMES`` damping times 2/δ, and its largest Lyapunov exponent, from
   the kernel's product of flow Jacobians and impact saltation matrices (eqs. 45-52)
   along the trajectory (Benettin, block means), more than three standard errors above 0;
+* **converging** (how code 5; labelled only at the end of the budget, when neither a
+  capture nor settling came in time) — near a refined stable orbit, with its event
+  counts, inside the radius ``_PROBE`` at which its remainder was probed with the same
+  itinerary, and the distance ‖w‖ to it decaying geometrically at the rate ln ρ / m per
+  period its multipliers predict (:func:`_converging`). This is a measured trend, not
+  the contraction proof: the labels say which (``how``);
+* **chatter** (how code 6; impacting model with r = 1 only, when 4πδ > ε so the drive
+  pushes into +β at every phase) — the silent attractor reached in the limit: over the
+  whole window only impacts on +β, every period, with bounce heights below
+  ``_CHATTER_HEIGHT``·β and their speed falling. With elastic impacts such a start never
+  sticks (its bounce speed decays like e^(−δt), its impacts per period grow like
+  e^(δt)), so without this rule it runs into the events-per-period limit, undecided.
+  Measured (each window), not proven;
 * **undecided** — anything else (the periods run are recorded per start).
+
+Per start the census also returns its event statistics over the periods it ran, from
+the kernel's recorded events: the time of its last boundary event (``last_event``; for
+a silent start the moment it fell silent), its boundary events, its impacts (contact
+entries in the PWL model) and their mean and largest speed (:func:`census_chunk`).
 
 Contraction neighbourhood (why early labelling is sound, given K). Let X* be a strobe
 point of a stable period-m orbit, J = DP^m(X*) its strobe-map Jacobian (exact: the
@@ -57,7 +76,7 @@ import numpy as np
 from .errors import GearRattleError
 from .params import Params
 
-__all__ = ["census_chunk", "merge", "wilson", "grid_starts", "random_starts", "Attractor", "BACKENDS",
+__all__ = ["census_chunk", "history_length", "merge", "wilson", "grid_starts", "random_starts", "Attractor", "BACKENDS",
            "lyapunov", "strobe_jacobians", "CANDIDATE_TOL"]
 
 #: Strobe residual (y/β, y'/(2πβ) units) below which a period is worth refining.
@@ -77,6 +96,9 @@ _REFINE_EVENTS = 12
 _DIGITS = 20
 #: Periods between verdict checks (each is a few numpy reductions over the window).
 _CHECK_EVERY = 8
+#: Largest factor on _CHECK_EVERY for the periods per call of busy rows (census_chunk): at
+#: 8·2^j events per row and period, 2^j (a rattle with 150 events per period: 128 periods).
+_BLOCK_GROWTH = 16
 #: Engine refinements one verdict check may start (why: bounds a check's cost; the
 #: other candidates wait for the next check, by when most are captured).
 _REFINES_PER_CHECK = 4
@@ -87,7 +109,16 @@ _LYAP_PERIODS = 500
 _LYAP_BLOCKS = 10
 
 # Codes of how a start was labelled (the store's ``how`` variable).
-HOW = {"settled": 0, "captured": 1, "silent": 2, "non-periodic": 3, "undecided": 4}
+HOW = {"settled": 0, "captured": 1, "silent": 2, "non-periodic": 3, "undecided": 4, "converging": 5,
+       "chatter": 6}
+#: "converging": the strobe distance to a refined stable orbit decays at the rate its
+#: multipliers predict (within _TREND_RATE), geometrically (log-residual of the fit at most
+#: _TREND_FIT), and the start is inside the radius _PROBE at which the orbit's remainder
+#: was probed with an unchanged itinerary. Measured, not proven (module docstring).
+_TREND_RATE = 0.2
+_TREND_FIT = 0.05
+#: "chatter" (impacting model, r = 1): bounce heights at most this fraction of β (below).
+_CHATTER_HEIGHT = 1e-4
 
 
 #: Outward speed given to a start resting on a wall with the drive pushing into it
@@ -95,8 +126,12 @@ HOW = {"settled": 0, "captured": 1, "silent": 2, "non-periodic": 3, "undecided":
 #: the state the strobe sample (±β, 0) stands for. Why: a restart from (β, 0) as free
 #: flight would leave through the wall. The impact this costs is not counted (below).
 _NUDGE = 1e-300
-#: Cap on the events per period and row recorded in the first pass (memory: rows × E).
+#: Events per period and row always recorded in the first pass, however many rows.
 _EVENTS_PER_PERIOD_MAX = 64.0
+#: Events recorded per back-end call in all (memory: rows × E × 17 bytes, ≤ 36 MB). Why
+#: this and not only the cap above: a row with more events than recorded runs twice, and
+#: a rattling tiny-backlash gear pair (design) has ~150 contact events per period.
+_EVENTS_RECORDED = 2 ** 21
 #: Events per period at which a row stops, undecided (kernel status max_events). Why:
 #: with r = 1 a start bouncing down onto +β never sticks; its bounces shorten without
 #: end (their number grows like e^{δt}), a Zeno approach to the silent state.
@@ -121,8 +156,11 @@ def _advance_batch(p: Params, r: float, y, v, t: float, n: int, threads=None):
     """The reference back end: :func:`gearrattle.batch.simulate_batch`, one period per call.
 
     Returns S (rows, n, 2), the strobe states at t+1 … t+n; C (rows, n, 3), the events
-    per period (at +β, at −β: contact entries or impacts; all boundary events); and the
-    kernel status per row (0 ok)."""
+    per period (at +β, at −β: contact entries or impacts; all boundary events); the
+    kernel status per row (0 ok); and Q, per period and row: ``speed_sum``, ``speed_max``
+    (of |y'| at the impacts or contact entries) and ``last`` (time of the period's last
+    boundary event, NaN if none). simulate_batch keeps no events: here ``last`` is the
+    end of the period (resolution one period) and the speeds are NaN."""
     from .batch import simulate_batch
     N = y.size
     S = np.empty((N, n, 2))
@@ -137,7 +175,9 @@ def _advance_batch(p: Params, r: float, y, v, t: float, n: int, threads=None):
             C[on, q, 2] -= 1
             C[on, q, 0] -= vv[on] > 0
             C[on, q, 1] -= vv[on] < 0
-    return S, C, np.zeros(N, dtype=np.int64)
+    last = np.where(C[:, :, 2] > 0, t + 1 + np.arange(n)[None, :], np.nan)
+    nan = np.full((N, n), np.nan)
+    return S, C, np.zeros(N, dtype=np.int64), {"speed_sum": nan, "speed_max": nan.copy(), "last": last}
 
 
 def _advance_kernel(flavour):
@@ -155,7 +195,8 @@ def _advance_kernel(flavour):
                 parts.append(_one(p, r, y, v, t + q, 1, threads, True))
                 y, v = parts[-1][0][:, 0, 0].copy(), parts[-1][0][:, 0, 1].copy()
             return (np.concatenate([a[0] for a in parts], axis=1), np.concatenate([a[1] for a in parts], axis=1),
-                    np.max([a[2] for a in parts], axis=0))
+                    np.max([a[2] for a in parts], axis=0),
+                    {key: np.concatenate([a[3][key] for a in parts], axis=1) for key in parts[0][3]})
         return _one(p, r, y, v, t, n, threads, False)
 
     def _one(p, r, y, v, t, n, threads, from_final):
@@ -165,44 +206,68 @@ def _advance_kernel(flavour):
         # Room for the events of nearly all rows, from the rates met so far (a row with more
         # runs again with room for all: the result never depends on E).
         E = int(max(4, rate[0]) * n + 8)
+        cap = max(_EVENTS_PER_PERIOD_MAX, _EVENTS_RECORDED / max(N * n, 1))
         kw = dict(periods=n, r=r, strobe=0 if from_final else n, strobe_from=None if from_final else int(t) + 1,
                   flavour=flavour, threads=threads, max_events=int(_EVENTS_PER_PERIOD_STOP * n),
                   parallel=N > 1 and flavour == "compiled" and threads != 1)
         res = run_kernel(p.delta, p.eps, p.beta, p.kappa, y0=y, v0=vv, t0=float(t), events=E, **kw)
         ne = res.n_events_total
-        rate[0] = min(max(rate[0], 1.25 * float(np.quantile(ne, 0.99)) / n), _EVENTS_PER_PERIOD_MAX)
-        C = _per_period(res.event_time, res.event_code, res.event_velocity, ne, on, t, n)
+        rate[0] = min(max(rate[0], 1.25 * float(np.quantile(ne, 0.99)) / n), cap)
+        C, Q = _per_period(res.event_time, res.event_code, res.event_velocity, ne, on, t, n)
         over = ne > E
         if over.any():  # more events than recorded: run those rows again with room for all
             r2 = run_kernel(p.delta, p.eps, p.beta, p.kappa, y0=y[over], v0=vv[over], t0=float(t),
                             events=int(ne[over].max()), **kw)
-            C[over] = _per_period(r2.event_time, r2.event_code, r2.event_velocity, r2.n_events_total, on[over], t, n)
+            C[over], Q2 = _per_period(r2.event_time, r2.event_code, r2.event_velocity, r2.n_events_total,
+                                      on[over], t, n)
+            for key in Q:
+                Q[key][over] = Q2[key]
             res.strobe[over], res.final[over], res.status[over] = r2.strobe, r2.final, r2.status
         S = res.final[:, None, 1:].copy() if from_final else res.strobe
-        return S, C, res.status
+        return S, C, res.status, Q
 
     return advance
 
 
 def _per_period(ev_t, ev_c, ev_v, ne, on, t, n):
     """Events per period (rows, n, 3: at +β, at −β — impacts or contact entries — and all
-    boundary events) from the kernel's recorded events (code = 2·kind + side); rows with
-    more events than recorded are counted by the caller."""
+    boundary events) from the kernel's recorded events (code = 2·kind + side), and per
+    period (rows, n) the sum and the maximum of |y'| at the impacts or contact entries and
+    the time of the last boundary event (NaN: none); rows with more events than recorded
+    are counted by the caller. (On the recorded events in row-major order, where the
+    cells row·n + period never decrease: the events of a row are in time order.)"""
     N, E = ev_t.shape
     valid = np.arange(E)[None, :] < np.minimum(ne, E)[:, None]
-    # The nudge's impact (at t, speed _NUDGE) is not an event of the trajectory.
-    valid &= ~(on[:, None] & (ev_t == t) & (np.abs(ev_v) <= 2 * _NUDGE) & (ev_c < 2))
-    q = np.clip(np.floor(ev_t - t).astype(np.int64), 0, n - 1)
-    cell = np.arange(N)[:, None] * n + q
-    C = np.zeros((N, n, 3), dtype=np.int64)
-    for col, sel in ((0, (ev_c == 0) | (ev_c == 2)), (1, (ev_c == 1) | (ev_c == 3)), (2, ev_c < 6)):
-        C[:, :, col] = np.bincount(cell[valid & sel], minlength=N * n).reshape(N, n)
-    return C
+    if on.any():  # the nudge's impact (at t, speed _NUDGE) is not an event of the trajectory
+        valid &= ~(on[:, None] & (ev_t == t) & (np.abs(ev_v) <= 2 * _NUDGE) & (ev_c < 2))
+    et, ec, sp = ev_t[valid], ev_c[valid].astype(np.int64), np.abs(ev_v[valid])
+    rows = np.repeat(np.arange(N), valid.sum(axis=1))
+    q = (et - t).astype(np.int64)  # (et ≥ t: truncation is the floor)
+    np.clip(q, 0, n - 1, out=q)
+    cell = rows * n + q
+    K = np.bincount(cell * 10 + ec, minlength=N * n * 10).reshape(N, n, 10)  # per code (kernel.KINDS)
+    C = np.stack([K[..., 0] + K[..., 2], K[..., 1] + K[..., 3], K[..., :6].sum(axis=2)], axis=2)
+    hit = ec < 4  # impacts and contact entries, either wall
+    ch, sh = cell[hit], sp[hit]
+    vsum = np.bincount(ch, weights=sh, minlength=N * n).reshape(N, n)
+    vmax = np.full(N * n, np.nan)
+    if ch.size:
+        first = np.flatnonzero(np.r_[True, ch[1:] != ch[:-1]])
+        vmax[ch[first]] = np.maximum.reduceat(sh, first)
+    bnd = ec < 6
+    cb, tb = cell[bnd], et[bnd]
+    last = np.full(N * n, np.nan)
+    if cb.size:
+        end = np.flatnonzero(np.r_[cb[1:] != cb[:-1], True])
+        last[cb[end]] = tb[end]
+    return C, {"speed_sum": vsum, "speed_max": vmax.reshape(N, n), "last": last.reshape(N, n)}
 
 
 def _default_backend() -> str:
-    from .kernel import numba_available
-    return "kernel" if numba_available() else "python"
+    """"kernel" (compiled), or "python" when numba is absent or $GEARRATTLE_KERNEL=python
+    (kernel.default_flavour)."""
+    from .kernel import default_flavour
+    return "kernel" if default_flavour() == "compiled" else "python"
 
 
 #: name → back end ``advance(params, r, y, v, t, n, threads)`` → (S, C, status), see
@@ -514,6 +579,50 @@ def _inside(a: Attractor, S, scale):
     return ins
 
 
+def _converging(a: Attractor, Hs, best_m, counts, scale):
+    """Which rows of the scaled strobe histories Hs (rows, L, 2), near the stable refined
+    orbit a, converge on it as its multipliers predict: best period a.m with a.m's event
+    counts (P(m, n+, n−)), every strobe point probed (radius > 0), the newest sample within
+    _PROBE of it in the eigen-coordinates w (where the remainder was probed with the same
+    itinerary), and ln‖w‖ over the window a straight line (within _TREND_FIT) of slope
+    ln ρ / m per period to within the fraction _TREND_RATE (ρ = max |λ|)."""
+    import re
+    out = np.zeros(Hs.shape[0], dtype=bool)
+    mt = re.fullmatch(r"P\((\d+),(\d+),(\d+)\)", a.type or "")
+    if (not a.stable or not a.orbit or not a.m or mt is None or a.frames.shape[0] < a.m
+            or a.radius.size < a.m or not np.all(a.radius[:a.m] > 0)):
+        return out
+    rho = max(math.hypot(*z) for z in a.orbit["multipliers"])
+    if not 0 < rho < 1:
+        return out
+    want = (int(mt.group(2)), int(mt.group(3)))
+    d = np.full(Hs.shape[:2], np.inf)
+    for q in range(a.m):
+        w = (Hs - a.points[q] / scale) @ a.frames[q].T
+        d = np.minimum(d, np.hypot(w[..., 0], w[..., 1]))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ld = np.log(d)
+    ok = np.all(np.isfinite(ld), axis=1) & (best_m == a.m) & (counts[:, 0] == want[0]) & (counts[:, 1] == want[1])
+    if not ok.any():
+        return out
+    tt = np.arange(Hs.shape[1], dtype=float)
+    tc = tt - tt.mean()
+    ldc = np.where(np.isfinite(ld), ld, 0.0)
+    slope = (ldc - ldc.mean(axis=1, keepdims=True)) @ tc / (tc @ tc)
+    fit = ldc.mean(axis=1, keepdims=True) + slope[:, None] * tc[None, :]
+    rate = math.log(rho) / a.m
+    ok &= (d[:, -1] <= _PROBE) & (np.abs(slope - rate) <= _TREND_RATE * abs(rate))
+    ok &= np.max(np.abs(ldc - fit), axis=1) <= _TREND_FIT
+    return ok
+
+
+def history_length(m_max: int, keep: int = 0) -> int:
+    """Strobe samples census_chunk keeps per start, L = max(3·m_max, keep, 16): the window
+    of its silent and periodicity tests, so the fewest periods before its first verdict
+    (other than a capture)."""
+    return max(3 * int(m_max), int(keep), 16)
+
+
 def census_chunk(spec: dict, y0, v0) -> dict:
     """Verdicts for the starts (y0, v0) at phase spec["t0"] (module docstring).
 
@@ -524,12 +633,21 @@ def census_chunk(spec: dict, y0, v0) -> dict:
     census: matched and captured from the first period on and listed first in the
     result, so chunks given the same list need not refine them again), ``threads``
     (kernel threads per call; None: numba's default) and ``block`` (periods per back-end
-    call and between verdict checks, default ``_CHECK_EVERY``).
+    call and between verdict checks; default ``_CHECK_EVERY``, times 2^j up to
+    ``_BLOCK_GROWTH`` while the live rows have 8·2^j or more events per period).
     Returns per-start arrays ``code`` (index into ``attractors``, −1 undecided), ``how``
     (:data:`HOW`), ``periods`` (periods run until the verdict), ``final`` (y, y') at
     t0 + periods and ``samples`` (last ``keep`` strobe states), and ``attractors`` (list of
-    :meth:`Attractor.as_dict`). Python work per check is a fixed number of numpy
-    operations over the live starts (plus one engine refinement per new attractor).
+    :meth:`Attractor.as_dict`); and per start, over the periods it ran (t0 to t0 +
+    periods, counting the impact of the wall rule at t0), its event statistics:
+    ``last_event`` (the time t of its last boundary event — impact, contact entry or
+    exit — NaN if none: for a start labelled silent, the moment it fell silent, so it
+    rattled for last_event − t0 periods), ``events`` (boundary events), ``hits``
+    (impacts, or contact entries in the PWL model) and ``speed_mean``, ``speed_max``
+    (|y'| at those hits, NaN without any). They come from the kernel's recorded events;
+    the "batch" back end keeps none, so there ``last_event`` is the end of the period of
+    the last event and the speeds are NaN. Python work per check is a fixed number of
+    numpy operations over the live starts (plus one engine refinement per new attractor).
     """
     from .attractor import SETTLE_DAMPING_TIMES
     p = Params(spec["delta"], spec["eps"], spec["beta"], spec["kappa"])
@@ -546,17 +664,21 @@ def census_chunk(spec: dict, y0, v0) -> dict:
     # threads = 1 (a worker process): the kernel's serial loop (why: numba's thread pool
     # does not survive a fork of a process that already started it).
     threads = spec.get("threads")
-    block = max(1, int(spec.get("block", _CHECK_EVERY)))
+    fixed = spec.get("block")
+    block = max(1, int(fixed or _CHECK_EVERY))
     flav = "python" if backend == "python" or _default_backend() == "python" else "compiled"
     b = p.beta
     scale = np.array([b, 2 * math.pi * b])
     y = np.asarray(y0, dtype=float).ravel().copy()
     v = np.asarray(v0, dtype=float).ravel().copy()
+    v_in = v
     y, v = _wall_rule(p, r, y, v)
+    walled = v != v_in  # the start's own impact at t0 (counted in its event statistics)
     N = y.size
-    L = max(3 * m_max, keep, 16)
+    L = history_length(m_max, keep)
     H = np.full((N, L, 2), np.nan)  # scaled strobe samples, newest last
     C3 = np.zeros((N, L, 3), dtype=np.int64)  # per period: events at +β, at −β, all boundary events
+    VM = np.full((N, L), np.nan)  # per period: largest |y'| at an impact or contact entry (NaN: none)
     code = np.full(N, -1, dtype=np.int64)
     how = np.full(N, HOW["undecided"], dtype=np.int64)
     ran = np.zeros(N)
@@ -572,6 +694,8 @@ def census_chunk(spec: dict, y0, v0) -> dict:
     next_lyap = np.zeros(N)
     settle = SETTLE_DAMPING_TIMES * 2 / p.delta
     ev_cap = _REFINE_EVENTS * (2 if p.kappa is not None else 1)
+    chatter = p.kappa is None and r == 1.0 and 4 * math.pi * p.delta > p.eps
+    u_chatter = math.sqrt(2 * (4 * math.pi * p.delta - p.eps) * b * _CHATTER_HEIGHT) if chatter else 0.0
 
     def label(rows, j, h, at=None):
         code[rows], how[rows], live[rows] = j, HOW[h], False
@@ -585,23 +709,47 @@ def census_chunk(spec: dict, y0, v0) -> dict:
             rows = li[hit]
             label(rows, j, "captured")
             ran[rows] = k_before + first + 1
+            cut[rows] = first + 1  # its events after the capturing sample are not its own
             y[rows], v[rows] = S[hit, first, 0], S[hit, first, 1]
+
+    # Event statistics per start over the periods it ran (the result's last_event, events,
+    # hits, speed_mean, speed_max): cut = periods of the current call that count.
+    last_ev = np.full(N, -np.inf)
+    n_ev = np.zeros(N, dtype=np.int64)
+    n_hit = np.zeros(N, dtype=np.int64)
+    v_sum = np.zeros(N)
+    v_max = np.full(N, -np.inf)
+    cut = np.zeros(N, dtype=np.int64)
+    last_ev[walled], n_ev[walled], n_hit[walled] = t0, 1, 1
+    v_sum[walled] = v_max[walled] = np.abs(v_in[walled])
+
+    def tally(rows, C, Q, n):
+        mask = np.arange(n)[None, :] < cut[rows][:, None]
+        n_ev[rows] += np.sum(C[:, :, 2] * mask, axis=1)
+        n_hit[rows] += np.sum((C[:, :, 0] + C[:, :, 1]) * mask, axis=1)
+        v_sum[rows] += np.sum(np.where(mask, Q["speed_sum"], 0.0), axis=1)  # NaN stays NaN (batch)
+        with np.errstate(invalid="ignore"):
+            for acc, key in ((v_max, "speed_max"), (last_ev, "last")):
+                q = Q[key]
+                acc[rows] = np.maximum(acc[rows], np.max(np.where(mask & ~np.isnan(q), q, -np.inf), axis=1))
 
     k = 0
     while k < budget and live.any():
         n = min(block, budget - k)
         li = np.nonzero(live)[0]
-        S, C, status = adv(p, r, y[li], v[li], t0 + k, n, threads)
+        S, C, status, Q = adv(p, r, y[li], v[li], t0 + k, n, threads)
+        li0, cut[li] = li, n
         if p.kappa is None:
             S[..., 0] = np.clip(S[..., 0], -b, b)  # last-ulp overshoot of a wall
         y[li], v[li] = S[:, -1, 0], S[:, -1, 1]
         ran[li] = k + n
         Ss = S / scale
         if n >= L:
-            H[li], C3[li] = Ss[:, -L:], C[:, -L:]
+            H[li], C3[li], VM[li] = Ss[:, -L:], C[:, -L:], Q["speed_max"][:, -L:]
         else:
             H[li] = np.concatenate([H[li, n:], Ss], axis=1)
             C3[li] = np.concatenate([C3[li, n:], C], axis=1)
+            VM[li] = np.concatenate([VM[li, n:], Q["speed_max"]], axis=1)
         bad = status != 0
         if bad.any():  # the kernel stopped (stalled, Zeno, max events): undecided, with its periods
             live[li[bad]] = False
@@ -612,7 +760,14 @@ def census_chunk(spec: dict, y0, v0) -> dict:
                 capture(a, j, li, S, k)
                 keep_ = live[li]
                 li, S = li[keep_], S[keep_]
+        tally(li0, C, Q, n)
         k += n
+        if not fixed and li0.size:
+            # Busy rows (many events per period: a tiny backlash) get longer calls, so that the
+            # per-call cost of the kernel and of the checks is spread over more events. The
+            # rate is the rows' own (event counts agree between back ends): so are the blocks.
+            rate = float(C[:, :, 2].sum()) / (li0.size * n)
+            block = _CHECK_EVERY * int(min(_BLOCK_GROWTH, 2 ** max(0, math.floor(math.log2(max(rate, 1.0) / 8)))))
         if k < min(L, budget):
             continue
         li = np.nonzero(live)[0]
@@ -631,6 +786,26 @@ def census_chunk(spec: dict, y0, v0) -> dict:
                 silent_j = len(atts) - 1
             label(li[sil], silent_j, "silent")
             li, Hl = li[~sil], Hl[~sil]
+        # 2b. Chatter onto +β (impacting model, r = 1, the drive pushing into +β at every
+        # phase, 4πδ > ε): every period of the window has impacts on +β and no other event,
+        # the bounces are low (speed u ≤ √(2 F_min β·_CHATTER_HEIGHT), F_min = 4πδ − ε, so
+        # heights u²/(2 F_min) ≤ _CHATTER_HEIGHT·β) and their largest speed fell from the
+        # older half of the window to the newer. With r = 1 such a start never sticks: its
+        # bounce speed decays like e^(−δt) while its impacts per period grow like e^(δt),
+        # the approach to the silent state at +β (which it reaches only in the limit).
+        if chatter and li.size:
+            c0 = C3[li, :, 0]
+            hh = L // 2
+            with np.errstate(invalid="ignore"):
+                older, newer = np.max(VM[li, :hh], axis=1), np.max(VM[li, hh:], axis=1)
+                cht = (np.all(c0 >= 1, axis=1) & np.all(C3[li, :, 2] == c0, axis=1)
+                       & (newer < older) & (older <= u_chatter))
+            if cht.any():
+                if silent_j < 0:
+                    atts.append(Attractor(type="silent", points=np.array([[b, 0.0]])))
+                    silent_j = len(atts) - 1
+                label(li[cht], silent_j, "chatter")
+                li, Hl = li[~cht], Hl[~cht]
         if not li.size:
             continue
         # 3. Periodic: the smallest m whose strobe residual is small, with whole event counts.
@@ -695,6 +870,15 @@ def census_chunk(spec: dict, y0, v0) -> dict:
         ok = settled & (matched >= 0)
         if ok.any():
             label(li[ok], matched[ok], "settled")
+        # 3b. At the end of the budget only (a capture or settling, when it comes in time, is
+        # the stronger verdict): converging on a refined stable orbit at the rate its
+        # multipliers predict (HOW, _converging).
+        conv = near & (matched >= 0) & whole & live[li] & (k >= budget)
+        for j in np.unique(matched[conv]):
+            rows = np.nonzero(conv & (matched == j))[0]
+            hit = _converging(atts[int(j)], Hl[rows], best_m[rows], last[rows], scale)
+            if hit.any():
+                label(li[rows[hit]], int(j), "converging")
         # 4. Non-periodic: far from every period after SETTLE_DAMPING_TIMES damping times
         # 2/δ (attractor.py; a shorter run cannot tell a slow transient from a non-periodic
         # attractor): chaotic when the largest Lyapunov exponent is clearly positive (three
@@ -714,8 +898,12 @@ def census_chunk(spec: dict, y0, v0) -> dict:
                         chaos_j = len(atts) - 1
                     label(rows[chaos], chaos_j, "non-periodic")
     samples = (H[:, L - keep:] * scale) if keep else np.zeros((N, 0, 2))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.where(n_hit > 0, v_sum / np.maximum(n_hit, 1), np.nan)
     return {"code": code, "how": how, "periods": ran, "final": np.stack([y, v], axis=1),
-            "samples": samples, "attractors": [a.as_dict() for a in atts]}
+            "samples": samples, "attractors": [a.as_dict() for a in atts],
+            "last_event": np.where(np.isfinite(last_ev), last_ev, np.nan), "events": n_ev, "hits": n_hit,
+            "speed_mean": mean, "speed_max": np.where(np.isfinite(v_max) & (n_hit > 0), v_max, np.nan)}
 
 
 # -- merging chunks -----------------------------------------------------------------------

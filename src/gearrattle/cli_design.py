@@ -29,13 +29,21 @@ fraction that ends silent, that rattles
 (in which motion: orbit type, multipliers, impact speed, impact frequency; chaotic rattle
 with its largest Lyapunov exponent) and that is undecided after --periods (still
 rattling or not), each with a 95% Wilson interval. A start that rattles for a long time
-before falling silent is reported with how long it rattled (periods and seconds).
+before falling silent is reported with how long it rattled (periods and seconds, exact:
+to its last contact event) and how often and how hard it hit meanwhile.
+The budget --periods bounds how far each start is followed: a start ends at its verdict
+(silent, on an orbit, chaotic) and runs at most --periods forcing periods (revolutions;
+default 20/δ, ten damping times 2/δ); one still undecided then is reported as such, with
+whether it was still rattling. The run time is that of the rattle simulated: about (starts × periods rattled
+× contact events per period) / (the event kernel's 5e6-1e7 events/s on 2 cores).
 Speeds are relative pitch-line (tooth impact) speeds r·Ω·|y'| in m/s; the impact
 frequency is contact entries per second. Chunks of --chunk starts go through one executor:
 in-process (default), --workers N local processes, or Dask (--scheduler tcp://HOST:PORT or
 'local'); the labels do not depend on which.
 
-example (the tiny-backlash gearbox of issue 9; a long run: --periods 200 for a first look):
+example (the tiny-backlash gearbox of issue 9: every start rattles for 1.3-18 min of gear
+time, ~150 contact events per revolution, before falling silent; 2.8e8 events, ~2 min on 2
+cores; --periods 200 for a first look):
   gearrattle design --inertia 0.01 --damping 1e-4 --mesh-stiffness 1e8 \\
       --pitch-radius-mm 50 --rpm 1800 --ecc-x-um 5 --ecc-y-um 5 --ecc-phase-deg 57.2958 \\
       --backlash-mm 1e-5 --paper-forcing"""
@@ -95,8 +103,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="seeded random starts (1..100000, default 64)")
     c.add_argument("--seed", type=whole("--seed", 0, 2**63 - 1), default=0, help="seed of the draws (default 0)")
     c.add_argument("--periods", "--sample-periods", dest="periods", type=number("--periods", hi=1e7), default=None,
-                   help="budget of forcing periods per start, in (0, 1e7] (default 10 damping times 20/δ, at "
-                        "least what --census-m-max needs)")
+                   help="budget of forcing periods (revolutions) per start, in (0, 1e7]: a start is followed "
+                        "until its verdict or for this many periods (default 20/δ, ten damping times; at "
+                        "least twice the strobe history --census-m-max needs)")
     c.add_argument("--census-m-max", type=whole("--census-m-max", 1, 200), default=24,
                    help="largest period the census tries, 1..200 (default 24)")
     c.add_argument("--chunk", type=whole("--chunk", 1, 100000), default=16,
@@ -178,7 +187,7 @@ def census_json(r) -> dict | None:
             out["lyapunov_se"] = a.get("lyapunov_se")
         atts.append(out)
     tr = c.transients()
-    rf = sorted(c.rattled_for[i][1] for i in tr)
+    rf = sorted(c.rattled_for[i] for i in tr)
     und = c.indices("undecided")
     still = c.still_rattling()
     st_lo, st_hi = wilson(len(still), c.starts)
@@ -188,9 +197,8 @@ def census_json(r) -> dict | None:
             "periods": c.periods, "m_max": c.m_max, "chunks": c.chunks, "executor": c.executor,
             "fractions": {k: v[0] for k, v in frac.items()}, "intervals": {k: [v[1], v[2]] for k, v in frac.items()},
             "attractors": atts,
-            "transients": {"count": len(tr), "resolution_periods": c.resolution,
-                           "rattled_for_bounds": [list(c.rattled_for[i]) for i in tr],
-                           "onset": [{"start": i, **c.onset[i]} for i in tr if i in c.onset],
+            "transients": {"count": len(tr),
+                           "rattles": [{"start": i, **c.transient[i]} for i in tr],
                            "rattled_for_periods": {"max": rf[-1], "median": rf[len(rf) // 2]} if rf else None,
                            "rattled_for_s": {"max": g.seconds(rf[-1]), "median": g.seconds(rf[len(rf) // 2])}
                            if rf else None},
@@ -275,11 +283,11 @@ def run(a) -> int:
             print(_att_line(att, c, g))
         tr = c.transients()
         if tr:
-            rf = sorted(c.rattled_for[i][1] for i in tr)
-            print(f"  {len(tr)} silent start(s) rattled first: for up to {rf[-1]:.4g} periods "
-                  f"({g.seconds(rf[-1]):.3g} s), "
-                  f"median {rf[len(rf) // 2]:.4g} periods ({g.seconds(rf[len(rf) // 2]):.3g} s); each to within "
-                  f"{c.resolution} periods (the census checks every {c.resolution})")
+            rf = sorted(c.rattled_for[i] for i in tr)
+            print(f"  {len(tr)} silent start(s) rattled first: for up to {rf[-1]:.6g} periods "
+                  f"({g.seconds(rf[-1]):.4g} s), "
+                  f"median {rf[len(rf) // 2]:.6g} periods ({g.seconds(rf[len(rf) // 2]):.4g} s), "
+                  "to their last boundary event")
         und = c.indices("undecided")
         if und:
             still = c.still_rattling()

@@ -51,7 +51,12 @@ impact speed r Ω |y'| and impact frequency from its events; chaotic rattle with
 largest Lyapunov exponent), and which are still undecided after the budget (with the
 periods run, and whether they were still rattling). Fractions carry 95 % Wilson
 intervals. A start that rattles for a long time before it falls silent is reported as
-such, with how long it rattled: a slow transient is rattle an engineer hears.
+such, with how long it rattled (exactly: to its last boundary event, census_chunk's
+``last_event``) and its impacts and their speeds over that rattle: a slow transient is
+rattle an engineer hears. The budget (``periods``, default 20/δ: ten damping times)
+bounds how far each start is followed; a start ends at its verdict, so the run time is
+that of the rattle actually simulated (starts × periods rattled × events per period over
+the event kernel's rate).
 
 The starts (:func:`start_box`): seeded uniform draws at the forcing phase t0 over
 y ∈ [−β, β] (anywhere in the freeplay) × |y'| ≤ V, V = 4πδ + 2ε/π. Why this V: the
@@ -188,19 +193,23 @@ def start_box(p: Params) -> tuple[tuple[float, float], tuple[float, float]]:
 
 
 def default_periods(p: Params, m_max: int) -> int:
-    """Budget per start: 10 damping times 20/δ (census.default_budget), and at least the
-    strobe history the census needs before its first verdict (3·m_max periods) plus two
-    checks."""
-    from .census import default_budget
-    return max(default_budget(p.delta), _history(m_max) + 2 * _check_every())
+    """Budget per start: 10 damping times, 20/δ periods (census.default_budget; a start
+    that has not settled by then is reported undecided, with whether it still rattles),
+    and at least twice the strobe history the census compares before its first verdict
+    (census.history_length)."""
+    from .census import default_budget, history_length
+    return max(default_budget(p.delta), 2 * history_length(m_max))
 
 
 def census_budget(p: Params, periods, m_max: int) -> int:
     """The periods per start: ``periods`` checked (whole, ≤ 1e7, at least the strobe
-    history of the census plus two checks), or :func:`default_periods`."""
+    history of the census), or :func:`default_periods`. The budget bounds the periods
+    each start is followed: most end much earlier, at their verdict (silent, settled on
+    or captured by an orbit, chaotic)."""
+    from .census import history_length
     from .params import whole
     m_max = whole("census m_max", m_max, 1, 200)
-    need = _history(m_max) + 2 * _check_every()
+    need = history_length(m_max)
     if periods is None:
         return default_periods(p, m_max)
     budget = int(math.ceil(positive("periods", periods)))
@@ -208,20 +217,8 @@ def census_budget(p: Params, periods, m_max: int) -> int:
         raise GearRattleError(f"periods must be ≤ 1e7 (got {periods:g})")
     if budget < need:
         raise GearRattleError(f"periods must be ≥ {need} with a census m_max of {m_max} (the census compares "
-                              f"{_history(m_max)} periods of strobe history before its first verdict; got {periods:g})")
+                              f"{need} periods of strobe history before its first verdict; got {periods:g})")
     return budget
-
-
-def _history(m_max: int) -> int:
-    """Strobe samples census_chunk keeps per start (its L = max(3 m_max, keep, 16), keep = 0)."""
-    return max(3 * m_max, 16)
-
-
-def _check_every() -> int:
-    """Periods between census_chunk's verdict checks: the resolution of the time a start
-    rattled before it fell silent."""
-    from . import census as _c
-    return int(getattr(_c, "_CHECK_EVERY", 8))
 
 
 def _census_task(spec, y0, v0):
@@ -245,12 +242,17 @@ def _probe(p: Params, t: float, y: float, v: float, periods: float) -> dict:
             "speeds": speeds, "rattling": bool(lost)}
 
 
-def _stats(speeds: list, rate: float, g: "Gearbox | None") -> dict:
-    """Impact speed (mean, max; non-dimensional and r Ω |y'| in m/s) and frequency."""
-    out = {"events_per_period": rate, "speed_mean": None, "speed_max": None}
+def _stats(speeds: list, rate: float, g: "Gearbox | None", mean=None, peak=None) -> dict:
+    """Impact speed (mean, max; non-dimensional and r Ω |y'| in m/s) and frequency, from
+    the speeds, or from their ``mean`` and ``peak`` when given (NaN: none)."""
+    out = {"events_per_period": float(rate), "speed_mean": None, "speed_max": None}
     if speeds:
         out["speed_mean"] = sum(speeds) / len(speeds)
         out["speed_max"] = max(speeds)
+    if mean is not None and math.isfinite(mean):
+        out["speed_mean"] = float(mean)
+    if peak is not None and math.isfinite(peak):
+        out["speed_max"] = float(peak)
     if g is not None:
         out["rattle_hz"] = g.hertz(rate)
         out["impact_speed_mean_mps"] = None if out["speed_mean"] is None else g.speed_mps(out["speed_mean"])
@@ -265,12 +267,13 @@ class Census:
     ``label``: per start, the index into ``attractors`` (−1 undecided); ``how`` and
     ``ran`` (periods run until the verdict) per start, as census.py gives them;
     ``attractors``: merged over the chunks, each with ``label`` (name), ``starts``
-    (count), ``physical`` (event statistics, :func:`_stats`); ``rattled_for``: per start,
-    the periods (lo, hi] in which its last loss of contact lay (silent starts: it
-    rattled for between lo and hi periods; hi − lo = ``resolution``), None otherwise;
-    ``undecided``: per undecided start its probe
-    (:func:`_probe`) from the state where the budget ended; ``onset``: per start that
-    rattled before falling silent, the probe of its first periods (how the rattle began)."""
+    (count), ``physical`` (event statistics, :func:`_stats`); ``rattled_for``: per silent
+    start, the periods from t0 to its last boundary event (census_chunk's
+    ``last_event``: exact, the moment it fell silent; 0 if it never lost contact), None
+    otherwise; ``undecided``: per undecided start its probe (:func:`_probe`) from the
+    state where the budget ended; ``transient``: per start that rattled before falling
+    silent, its event statistics over that whole rattle (census_chunk's ``hits``,
+    ``speed_mean``, ``speed_max``: impacts per period, impact speeds)."""
 
     params: Params
     starts: int
@@ -290,8 +293,7 @@ class Census:
     attractors: list
     rattled_for: list
     undecided: dict
-    resolution: int = 8
-    onset: dict = field(default_factory=dict)
+    transient: dict = field(default_factory=dict)
     seconds: float = 0.0
 
     def count(self, kind: str) -> int:
@@ -316,8 +318,8 @@ class Census:
         return [i for i in self.indices("undecided") if self.undecided[i]["rattling"]]
 
     def transients(self) -> list:
-        """Silent starts that certainly rattled first (the lower bound of rattled_for > 0)."""
-        return [i for i in self.indices("silent") if self.rattled_for[i][0] > 0]
+        """Silent starts that rattled first (rattled_for > 0)."""
+        return [i for i in self.indices("silent") if self.rattled_for[i] > 0]
 
 
 def census(p: Params, *, starts: int = STARTS, seed: int = 0, periods: int | None = None, m_max: int = 24,
@@ -339,7 +341,6 @@ def census(p: Params, *, starts: int = STARTS, seed: int = 0, periods: int | Non
     m_max = whole("census m_max", m_max, 1, 200)
     seed = whole("seed", seed, 0, 2**63 - 1)
     chunk = whole("chunk", chunk, 1, 100_000)
-    every = _check_every()
     budget = census_budget(p, periods, m_max)
     t1 = time.time()
     yr, vr = start_box(p)
@@ -363,26 +364,23 @@ def census(p: Params, *, starts: int = STARTS, seed: int = 0, periods: int | Non
     how = np.concatenate([got[k]["how"] for k in keys])
     ran = np.concatenate([got[k]["periods"] for k in keys])
     final = np.concatenate([got[k]["final"] for k in keys])
-    L = _history(m_max)
+    last = np.concatenate([got[k]["last_event"] for k in keys])
+    hits = np.concatenate([got[k]["hits"] for k in keys])
+    sp_mean = np.concatenate([got[k]["speed_mean"] for k in keys])
+    sp_max = np.concatenate([got[k]["speed_max"] for k in keys])
     types = [a["type"] for a in glob]
     rattled = [None] * starts
+    transient = {}
     for i in range(starts):
         if label[i] >= 0 and types[label[i]] == "silent":
-            # Silent at the check at ran periods: no event in the last L periods, and some in
-            # the window of the check before (else it would have been labelled then): the
-            # last loss of contact was in (ran − L − every, ran − L].
-            rattled[i] = (float(max(ran[i] - L - every, 0.0)), float(max(ran[i] - L, 0.0)))
+            # It fell silent at its last boundary event (the census's exact event times).
+            rattled[i] = float(last[i] - t0) if math.isfinite(last[i]) else 0.0
+            if rattled[i] > 0:
+                transient[i] = {"periods": rattled[i], "impacts": int(hits[i]),
+                                **_stats([], hits[i] / rattled[i], gearbox, sp_mean[i], sp_max[i])}
     undecided = {}
     for i in np.nonzero(label < 0)[0]:
         undecided[int(i)] = _probe(p, t0 + ran[i], final[i, 0], final[i, 1], PROBE_PERIODS)
-    # How a transient rattle starts (the census keeps no events): the first periods from
-    # each start that rattled before falling silent.
-    onset = {}
-    for i in range(starts):
-        if rattled[i] is not None and rattled[i][0] > 0:
-            pr = _probe(p, t0, y0[i], v0[i], min(PROBE_PERIODS, rattled[i][0]))
-            onset[i] = {"periods": pr["periods"], "rattling": pr["rattling"],
-                        **_stats(pr["speeds"], pr["events_per_period"], gearbox)}
     atts = []
     for n, a, j in zip(names(glob), glob, range(len(glob))):
         members = np.nonzero(label == j)[0]
@@ -392,11 +390,11 @@ def census(p: Params, *, starts: int = STARTS, seed: int = 0, periods: int | Non
     return Census(params=p, starts=starts, seed=seed, t0=float(t0), y_range=yr, v_range=vr, periods=budget,
                   m_max=m_max, chunks=len(tasks), executor=executor.describe(workers, scheduler),
                   y0=y0.tolist(), v0=v0.tolist(), label=[int(x) for x in label], how=[int(x) for x in how],
-                  ran=[float(x) for x in ran], attractors=atts, rattled_for=rattled, resolution=every,
+                  ran=[float(x) for x in ran], attractors=atts, rattled_for=rattled,
                   undecided={i: {"periods": pr["periods"], "rattling": pr["rattling"],
                                  **_stats(pr["speeds"], pr["events_per_period"], gearbox)}
                              for i, pr in undecided.items()},
-                  onset=onset, seconds=time.time() - t1)
+                  transient=transient, seconds=time.time() - t1)
 
 
 def _attractor_stats(p, a, members, ran, final, t0, g):
@@ -502,15 +500,16 @@ def _verdict(g: Gearbox, p: Params, s: dict, c: Census | None, stable: list, che
                      + (f", mean impact speed {1e3 * min(speeds):.3g}-{1e3 * max(speeds):.3g} mm/s" if speeds else ""))
     tr = c.transients()
     if tr:
-        hi = sorted(c.rattled_for[i][1] for i in tr)
-        on = [c.onset[i] for i in tr if c.onset.get(i) and c.onset[i]["rattling"]]
+        hi = sorted(c.rattled_for[i] for i in tr)
+        on = [c.transient[i] for i in tr]
         sp = [o["impact_speed_mean_mps"] for o in on if o.get("impact_speed_mean_mps") is not None]
+        pk = [o["impact_speed_max_mps"] for o in on if o.get("impact_speed_max_mps") is not None]
         tail = (f"{len(tr)} of {n} sampled starts rattled for up to {hi[-1]:.5g} periods ({_dur(sec(hi[-1]))}; "
-                f"median {hi[len(hi) // 2]:.5g} periods, {_dur(sec(hi[len(hi) // 2]))}; each to within "
-                f"{c.resolution} periods) before falling silent"
-                + (f" (at first {min(o['rattle_hz'] for o in on):.4g}-{max(o['rattle_hz'] for o in on):.4g} "
+                f"median {hi[len(hi) // 2]:.5g} periods, {_dur(sec(hi[len(hi) // 2]))}) before falling silent"
+                + (f" (on average {min(o['rattle_hz'] for o in on):.4g}-{max(o['rattle_hz'] for o in on):.4g} "
                    f"impacts/s" + (f", mean impact speed {1e3 * min(sp):.3g}-{1e3 * max(sp):.3g} mm/s" if sp else "")
-                   + ")" if on and "rattle_hz" in on[0] else ""))
+                   + (f", at most {1e3 * max(pk):.3g} mm/s" if pk else "")
+                   + ")" if "rattle_hz" in on[0] else ""))
     if not s["exists"] or rat or still:
         head = "The gears rattle: " + ("no silent (permanent-contact) solution exists (ε ≥ ε_max of eq. 22); "
                                        if not s["exists"] else "")
