@@ -50,14 +50,19 @@ pair). In the coordinates w = V⁻¹(X − X*) the linear part L is diag(λ₁, 
 ‖V⁻¹R‖ ≤ K‖w‖² on the ball where the itinerary does not change (the flows are analytic
 and the impacts transversal there). Then ‖w_{k+1}‖ ≤ (ρ + K‖w_k‖)‖w_k‖, which for
 ‖w_k‖ ≤ r* = (1 − ρ)/(2K) is at most ((1 + ρ)/2)‖w_k‖: the ball is mapped into itself
-and every start in it converges to X*. **K is sampled, not proven**: the remainder is
-measured in ``_PROBE_DIRECTIONS`` directions at the radii h and h/2 in w (h =
-``_PROBE``; one kernel call), must scale like ‖w‖² between them, and is multiplied by
-``_K_SAFETY``; r* is capped at h, and set to 0 (no early labelling) if any probe changes
-the orbit's event counts (the ball would cross a grazing) or the scaling test fails.
-An interval version (the remainder over the whole ball in arb, as certify.py evaluates
-the gluing equations) is not done. tests/test_census.py checks that captured starts,
-run on, do converge to their orbit.
+and every start in it converges to X*. **Proven where it can be**: for cycles of period
+m ≤ ``_PROVE_M_MAX`` with python-flint installed, r* is the radius of a ball in w that
+:func:`gearrattle.certify.contraction_ball` proves P^m maps into itself as a contraction
+(same itinerary over the whole ball, DP^m enclosed in ball arithmetic, q < 1 and the
+image of the centre within (1 − q)r*), shrunk by the distance between the proven centre
+and the float strobe point the census measures from; the attractor's ``proven`` flags
+say so per point. Otherwise (no flint, longer cycles, or the proof fails) **K is
+sampled, not proven**: the remainder is measured in ``_PROBE_DIRECTIONS`` directions at
+the radii h and h/2 in w (h = ``_PROBE``; one kernel call), must scale like ‖w‖² between
+them, and is multiplied by ``_K_SAFETY``; r* is capped at h, and set to 0 (no early
+labelling) if any probe changes the orbit's event counts (the ball would cross a
+grazing) or the scaling test fails. tests/test_census.py checks that captured starts,
+run on, do converge to their orbit; tests/test_contraction.py checks the proofs.
 
 A start on a wall moving outward (impacting model) impacts at once: y' → −r y'; a start
 resting on a wall with the drive pushing into it is stuck there (:func:`_nudge`).
@@ -88,6 +93,9 @@ _PROBE_DIRECTIONS = 16
 #: Factor on the sampled remainder constant K (why: finitely many directions and two radii
 #: sample the ball; K is measured, not proven).
 _K_SAFETY = 4.0
+#: Longest period whose contraction balls are proven (certify.contraction_ball, ~0.3 s
+#: per strobe point); longer cycles keep the sampled bound.
+_PROVE_M_MAX = 8
 #: Most boundary events per period-m cycle refined by the engine (why: its mpmath
 #: Newton on 2-4 unknowns per event grows like the cube of their number); a longer
 #: cycle is labelled when it settles to rtol, with its type from the strobe and counts.
@@ -395,19 +403,22 @@ class Attractor:
     lyapunov: float | None = None
     lyapunov_se: float | None = None
     radius: np.ndarray = field(default_factory=lambda: np.zeros(0))  # r* per strobe point
+    proven: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))  # r* proven (certify)
     frames: np.ndarray = field(default_factory=lambda: np.zeros((0, 2, 2)))  # V⁻¹ per point (scaled)
     seconds: float = 0.0
 
     def as_dict(self) -> dict:
         return {"type": self.type, "m": self.m, "points": self.points.tolist(), "orbit": self.orbit,
                 "stable": self.stable, "lyapunov": self.lyapunov, "lyapunov_se": self.lyapunov_se,
-                "radius": [float(x) for x in self.radius], "frames": self.frames.tolist()}
+                "radius": [float(x) for x in self.radius], "proven": [bool(x) for x in self.proven],
+                "frames": self.frames.tolist()}
 
     @classmethod
     def from_dict(cls, d):
         return cls(type=d["type"], m=d["m"], points=np.asarray(d["points"], dtype=float).reshape(-1, 2),
                    orbit=d["orbit"], stable=d["stable"], lyapunov=d["lyapunov"], lyapunov_se=d["lyapunov_se"],
                    radius=np.asarray(d["radius"], dtype=float),
+                   proven=np.asarray(d.get("proven") or np.zeros(len(d["radius"])), dtype=bool),
                    frames=np.asarray(d.get("frames") or np.zeros((0, 2, 2)), dtype=float).reshape(-1, 2, 2))
 
 
@@ -453,15 +464,17 @@ class _Refiner:
         if not orb.stable:
             self.failed.append((m, np.array([y, v])))
             return None
-        a.radius, a.frames = self._neighbourhoods(ph, pts, m)
+        a.radius, a.frames, a.proven = self._neighbourhoods(ph, pts, m, orb)
         a.seconds = time.time() - t1
         return a
 
-    def _neighbourhoods(self, ph, pts, m):
-        """r* and V⁻¹ (in scaled coordinates) at each strobe point (module docstring)."""
+    def _neighbourhoods(self, ph, pts, m, orb=None):
+        """r*, V⁻¹ (in scaled coordinates) and whether r* is proven, at each strobe point
+        (module docstring)."""
         from .kernel import run_kernel
         S = np.diag(1 / self.scale)
         radii, frames = np.zeros(m), np.zeros((m, 2, 2))
+        proven = np.zeros(m, dtype=bool)
         for k in range(m):
             tr = self._sim(ph + k, pts[k, 0], pts[k, 1], m)
             want = self._counts(tr)
@@ -481,6 +494,10 @@ class _Refiner:
             frames[k] = Vi
             rho = max(rho, float(np.linalg.norm(L, 2)))  # = max|λ| up to rounding
             if not rho < 1:
+                continue
+            r_proven = self._proven_radius(orb, k, Vi, pts[k], m)
+            if r_proven is not None:
+                radii[k], proven[k] = r_proven, True
                 continue
             # Probes: _PROBE_DIRECTIONS directions at radii h and h/2 in w, one kernel call.
             # The remainder must scale like |w|² (else K is not a second-order constant here).
@@ -502,7 +519,26 @@ class _Refiner:
             if same and quad:
                 K = max(K * _K_SAFETY, 1e-300)
                 radii[k] = min(_PROBE, (1 - rho) / (2 * K))
-        return radii, frames
+        return radii, frames, proven
+
+    def _proven_radius(self, orb, k, Vi, centre, m):
+        """The radius (in w) of a ball round strobe point k that certify.contraction_ball
+        proves P^m maps into itself as a contraction, shrunk by the distance between its
+        centre (the orbit in ball arithmetic) and the float centre the census tests
+        against; None without python-flint, for long periods (the proof costs ~0.3 s a
+        point) or when the proof fails (then the sampled bound is used)."""
+        if orb is None or m > _PROVE_M_MAX:
+            return None
+        try:
+            from .certify import contraction_ball
+            res = contraction_ball(orb, point=k, frame=Vi, convention="binary")
+        except (GearRattleError, ImportError):
+            return None
+        if not res.get("proven"):
+            return None
+        off = float(np.linalg.norm(Vi @ ((centre - np.asarray(res["centre"], dtype=float)) / self.scale)))
+        r = res["radius"] * (1 - 1e-9) - off
+        return r if r > 0 else None
 
     def was_refused(self, m, y, v, tol):
         return any(mm == m and max(abs(pt[0] - y) / self.scale[0], abs(pt[1] - v) / self.scale[1]) < tol
