@@ -120,3 +120,14 @@ def test_pwl_orbits_report_the_freeplay_margin():
         a, b = o.admissibility.margin, imp[key].admissibility.margin
         assert abs(a - b) < 0.01 * b
         assert all(len(leg.turning) == 1 for leg in o.admissibility.legs if leg.regime != "freeplay")
+
+
+def test_infinite_margin_is_null_in_json():
+    """An orbit none of whose legs comes near a wall has an infinite margin; JSON has no
+    infinity, so the orbit object carries null (docs/json.md). Found by `design --json`
+    on the README gearbox (P(1,1,1) in), which died in json.dumps(allow_nan=False)."""
+    import mpmath
+
+    from gearrattle.admissibility import json_margin
+    assert json_margin(mpmath.inf) is None
+    assert json_margin(mpmath.mpf("2.5e-5")) == 2.5e-5

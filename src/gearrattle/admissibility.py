@@ -32,6 +32,7 @@ Newton's root is good to half the digits.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import mpmath
@@ -281,6 +282,13 @@ def check_legs(raw, params, *, digits: int = 30, grazing: bool = False) -> Admis
                 measures.append(Measure(_junction(wall, False, nxt[3], t, p), t, (i + 1) % n,
                                         *_motion("departure from", wall, nxt[3])))
         return _verdict(legs, measures, tol, t_tol, grazing, beta)
+
+
+def json_margin(margin):
+    """The margin as JSON has it: a float, or None where it is infinite (no leg comes
+    near a wall: no finite grazing measure) — JSON has no infinity."""
+    x = float(margin)
+    return x if math.isfinite(x) else None
 
 
 def _least(measures):

@@ -64,6 +64,7 @@ import math
 
 import numpy as np
 
+from .admissibility import json_margin as _json_margin
 from .errors import GearRattleError
 from .params import Params
 
@@ -737,7 +738,7 @@ def _strobe_json(orb, st=None) -> dict:
 
 def _point_json(value, orb, st=None) -> dict:
     return {"value": float(value), "stable": bool(orb.stable), **_strobe_json(orb, st),
-            "multipliers": [[z.real, z.imag] for z in orb.multipliers], "margin": float(orb.admissibility.margin)}
+            "multipliers": [[z.real, z.imag] for z in orb.multipliers], "margin": _json_margin(orb.admissibility.margin)}
 
 
 def follow(orb, spec, value, lo, hi, seed="") -> dict:

@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import mpmath
 
 from .admissibility import Admissibility, check_legs
+from .admissibility import json_margin as _json_margin
 from .errors import GearRattleError
 from .generated import model_math as _flow_fp
 from .generated import model_mpmath as _flow_mp
@@ -287,7 +288,7 @@ class ExactOrbit:
                "events": [{k: v for k, v in vars(e).items() if v is not None} for e in self.events()],
                "t0": float(self.t0), "strobe": [float(z) for z in self.strobe()],
                "multipliers": [[z.real, z.imag] for z in self.multipliers],
-               "stable": bool(self.stable), "verified": True, "margin": float(adm.margin),
+               "stable": bool(self.stable), "verified": True, "margin": _json_margin(adm.margin),
                "unknowns": {k: schema.number(v, digits) for k, v in self.unknowns().items()},
                "check": adm.message}
         if digits is not None:

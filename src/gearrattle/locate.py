@@ -49,6 +49,7 @@ from . import families
 from .errors import GearRattleError
 from .generated import model_mpmath as flow_mp
 from .admissibility import check_itinerary
+from .admissibility import json_margin as _json_margin
 from .lines import EVENTS, asymptotic_condition, solve_free
 from .orbits import NoOrbit, multipliers, solve_exact
 from .params import Params, positive, whole
@@ -693,7 +694,7 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
     out = {free: float(z[n]), "asymptotic": q0, "event": event, "family": fam.family, "model": fam.model,
            "type": fam.label(m), "m": m, "phase": phase, "given": given,
            "orbit": orbit, "orbit_exact": orbit_text, "digits": digits, "exact": exact_text,
-           "verified": ok, "check": check, "reason": reason, "margin": float(adm.margin),
+           "verified": ok, "check": check, "reason": reason, "margin": _json_margin(adm.margin),
            "multipliers": (_point_multipliers(fam, x_exact, m, p) if r == 1 else list(gen_orb.multipliers)),
            "in_regime": p.eps < 4 * math.pi * p.delta, **extra_out}
     if graze_tau:

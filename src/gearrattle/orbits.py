@@ -26,6 +26,7 @@ import numpy as np
 from . import engine, families
 from .errors import GearRattleError
 from .admissibility import check_itinerary
+from .admissibility import json_margin as _json_margin
 from .generated import model_numpy as flow_np
 from .params import Params, whole
 
@@ -112,7 +113,7 @@ class Orbit:
                "events": schema.events(fam, x, self.m, params) if params is not None else [],
                "multipliers": [[float(z.real), float(z.imag)] for z in self.multipliers],
                "stable": bool(self.stable), "verified": bool(self.verified),
-               "margin": None if margin is None else float(margin),
+               "margin": None if margin is None else _json_margin(margin),
                "unknowns": {k: schema.number(v, digits) for k, v in x.items()}}
         if params is not None:
             out["asymptotic"] = self.asymptotic(params)
