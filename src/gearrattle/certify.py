@@ -1324,18 +1324,19 @@ def _mv(z, ref, dW):
     return _Dual(z.v.intersection(mv), z.g) if z.v.overlaps(mv) else z
 
 
-def _strobe_map(sh, chain, ts, m, c, M, W, check: bool, ref=None):
+def _strobe_map(sh, chain, ts, m, c, M, W, check: bool, ref=None, order: int = 1):
     """P^m on X = c + M w, w in the box W (two balls), as duals in w (value ⊇ P(box),
-    gradient ⊇ ∂P/∂w over the box = DP·M); ``check``: prove the chain's itinerary for every
-    start in the box. ``ref``: the record of the same chain at the box's centre w₀ (this
-    function's second result there): every entry time and speed, and each crossing's
-    residual, are then tightened by their mean-value forms about w₀ (the naive ball
-    enclosures wrap the box through every leg). Returns (y, y', record)."""
-    C = _DualCtx()
+    gradient ⊇ ∂P/∂w over the box = DP·M; with ``order=2`` also the Hessians in w,
+    :func:`_strobe_map2`); ``check``: prove the chain's itinerary for every start in the
+    box. ``ref``: the record of the same chain at the box's centre w₀ (this function's
+    second result there): every entry time and speed, and each crossing's residual, are
+    then tightened by their mean-value forms about w₀ (the naive ball enclosures wrap the
+    box through every leg). Returns (y, y', record)."""
+    D, C, mv = (_Dual, _DualCtx(), _mv) if order == 1 else (_Dual2, _Dual2Ctx(), _mv2)
     beta = sh._p(C)[2]
-    X = [_Dual(c[i] + M[i, 0] * W[0] + M[i, 1] * W[1], [M[i, 0], M[i, 1]]) for i in range(2)]
+    X = [D(c[i] + M[i, 0] * W[0] + M[i, 1] * W[1], [M[i, 0], M[i, 1]]) for i in range(2)]
     dW = None if ref is None else [W[k] - ref["w0"][k] for k in range(2)]
-    te, ye, ve = _Dual(ts), X[0], X[1]
+    te, ye, ve = D(ts), X[0], X[1]
     w_in = None
     n = len(chain)
     rec = {"w0": [w.mid() for w in W], "legs": []}
@@ -1344,7 +1345,7 @@ def _strobe_map(sh, chain, ts, m, c, M, W, check: bool, ref=None):
         name = "the strobe leg" if j == 0 else ("the final leg" if j == n - 1 else f"leg {i}")
         r = None if ref is None else ref["legs"][j]
         if r is not None and j > 0:
-            te, ve = _mv(te, r["te"], dW), _mv(ve, r["ve"], dW)
+            te, ve = mv(te, r["te"], dW), mv(ve, r["ve"], dW)
         entry = {"te": te.v, "ve": ve.v}
         rec["legs"].append(entry)
         if seed is None:  # up to t_s + m
@@ -1359,18 +1360,24 @@ def _strobe_map(sh, chain, ts, m, c, M, W, check: bool, ref=None):
         target = nxt.wall * beta
         ex = None
         if r is not None:
-            y_t = sh._state(C, leg, te, _Dual(r["tau"]), ye, ve)[0] - target
-            ex = (r["tau"], r["v"], _mv(y_t, r["g"], dW).v)
+            y_t = sh._state(C, leg, te, D(r["tau"]), ye, ve)[0] - target
+            ex = (r["tau"], r["v"], mv(y_t, r["g"], dW).v)
         T, tau_c, v_c, g_c = _exit_time(sh, _ArbCtx(), leg, te.v, ye.v, ve.v, nxt.wall, seed, name, ex)
         entry.update(tau=tau_c, v=v_c, g=g_c)
         if check:
             _box_leg(sh, _ArbCtx(), leg, te.v, T, ye.v, ve.v, beta, w_in, nxt.wall, name)
-        y_d, v_d = sh._state(C, leg, te, _Dual(T), ye, ve)
+        y_d, v_d = sh._state(C, leg, te, D(T), ye, ve)
         # τ(w): y(τ(w); w) = ±β, so ∂τ/∂w = −∂y/∂w / y' (implicit function theorem), on balls.
+        vT = v_d.v
         gy = y_d.g if y_d.g is not None else [C.arb(0), C.arb(0)]
-        tau = _Dual(T, [-a / v_d.v for a in gy])
+        tau = D(T, [-a / vT for a in gy])
+        if order == 2:
+            # With τ₁ = tau (gradient, no Hessian), G(w) = y(τ₁(w); w) has G'' = y_ww + y_wτ τ'ᵀ +
+            # τ' y_τw + y_ττ τ'τ'ᵀ, and 0 = (d²/dw²) y(τ(w); w) = G'' + y' τ'': τ'' = −G''/y'.
+            G = sh._state(C, leg, te, tau, ye, ve)[0]
+            tau = D(T, tau.g, None if G.h is None else [-a / vT for a in G.h])
         _, v1 = sh._state(C, leg, te, tau, ye, ve)
-        te, ye, ve = te + tau, _Dual(target), leg.gain * v1
+        te, ye, ve = te + tau, D(target), leg.gain * v1
         w_in = nxt.wall
     raise AssertionError("the chain ends with the leg up to t_s + m")  # pragma: no cover
 
@@ -1773,51 +1780,7 @@ def _strobe_map2(sh, chain, ts, m, c, M, W, check: bool, ref=None):
     −∂_w y / y' and then its Hessian: with τ₁ carrying that gradient and no Hessian,
     G(w) = y(τ₁(w); w) has G'' = y_ww + y_wτ τ'ᵀ + τ' y_τw + y_ττ τ'τ'ᵀ, and 0 = (d²/dw²) y(τ(w); w)
     = G'' + y' τ'', so τ'' = −G''/y' (all on balls over the box)."""
-    C = _Dual2Ctx()
-    beta = sh._p(C)[2]
-    X = [_Dual2(c[i] + M[i, 0] * W[0] + M[i, 1] * W[1], [M[i, 0], M[i, 1]]) for i in range(2)]
-    dW = None if ref is None else [W[k] - ref["w0"][k] for k in range(2)]
-    te, ye, ve = _Dual2(ts), X[0], X[1]
-    w_in = None
-    n = len(chain)
-    rec = {"w0": [w.mid() for w in W], "legs": []}
-    for j, (i, seed) in enumerate(chain):
-        leg = sh.legs[i]
-        name = "the strobe leg" if j == 0 else ("the final leg" if j == n - 1 else f"leg {i}")
-        r = None if ref is None else ref["legs"][j]
-        if r is not None and j > 0:
-            te, ve = _mv2(te, r["te"], dW), _mv2(ve, r["ve"], dW)
-        entry = {"te": te.v, "ve": ve.v}
-        rec["legs"].append(entry)
-        if seed is None:  # up to t_s + m
-            s = ts + m - te
-            if not s.v > 0:
-                raise _NotProven(_GRAZE, "the last event is not proven before t_s + m for every start in the box")
-            if check:
-                _box_leg(sh, _ArbCtx(), leg, te.v, s.v, ye.v, ve.v, beta, w_in, None, name)
-            y, v = sh._state(C, leg, te, s, ye, ve)
-            return y, v, rec
-        nxt = sh.legs[(i + 1) % len(sh.legs)]
-        target = nxt.wall * beta
-        ex = None
-        if r is not None:
-            y_t = sh._state(C, leg, te, _Dual2(r["tau"]), ye, ve)[0] - target
-            ex = (r["tau"], r["v"], _mv2(y_t, r["g"], dW).v)
-        T, tau_c, v_c, g_c = _exit_time(sh, _ArbCtx(), leg, te.v, ye.v, ve.v, nxt.wall, seed, name, ex)
-        entry.update(tau=tau_c, v=v_c, g=g_c)
-        if check:
-            _box_leg(sh, _ArbCtx(), leg, te.v, T, ye.v, ve.v, beta, w_in, nxt.wall, name)
-        y_d, v_d = sh._state(C, leg, te, _Dual2(T), ye, ve)
-        vT = v_d.v
-        zero = C.arb(0)
-        gy = y_d.g if y_d.g is not None else [zero, zero]
-        tau1 = _Dual2(T, [-a / vT for a in gy])
-        G = sh._state(C, leg, te, tau1, ye, ve)[0]
-        tau = _Dual2(T, tau1.g, None if G.h is None else [-a / vT for a in G.h])
-        _, v1 = sh._state(C, leg, te, tau, ye, ve)
-        te, ye, ve = te + tau, _Dual2(target), leg.gain * v1
-        w_in = nxt.wall
-    raise AssertionError("the chain ends with the leg up to t_s + m")  # pragma: no cover
+    return _strobe_map(sh, chain, ts, m, c, M, W, check, ref, order=2)
 
 
 def _try_ball2(sh, chain, ts, m, c, Pc, Vi, Vinv, scale, rho, n=1):
