@@ -25,7 +25,7 @@ import textwrap
 from .cli_args import Parser as _Parser
 from .cli_args import number as _number
 from .cli_args import whole as _whole
-from .cli_args import HUGE, certify_options, model_options, restitution_option
+from .cli_args import HUGE, certify_options, executor_options, model_options, restitution_option
 from .params import FIG17  # the paper's Fig. 17 parameters: the defaults
 
 
@@ -252,13 +252,11 @@ def cmd_loci(a):
     # why: its multiplier +1 is the fold line, eq. 78).
     fam = families.get(a.family, "impact" if a.kappa is None else "pwl")
     events = tuple(e for e in EVENTS if e in LINE_EVENTS or e in fam.events_with_lines)
-    from .cli_basins import executor_kw
+    from .cli_args import executor_kw
     from .errors import GearRattleError
-    if a.scheduler and a.scheduler != "local" and not a.scheduler.startswith(("tcp://", "tls://", "inproc://")):
-        raise GearRattleError(f"--scheduler must be tcp://HOST:PORT or 'local' (got {a.scheduler!r})")
+    kw = executor_kw(a)  # a bad --scheduler fails before any work
     if a.store is not None and not a.exact:
         raise GearRattleError("--store holds the exact sweep: give --exact with it")
-    kw = executor_kw(a)
     in_process = kw["workers"] <= 1 and not kw["scheduler"]
     import contextlib
     # One bar: per exact point in-process, per exact line (the executor's) otherwise.
@@ -556,13 +554,7 @@ def build_parser():
     p.add_argument("--store", metavar="PATH", default=None,
                    help="with --exact: write each exact line to this zarr store as it completes; the same "
                         "command again computes only the lines not yet there")
-    w = p.add_mutually_exclusive_group()
-    w.add_argument("--workers", type=_whole("--workers", 1, 1024), default=1,
-                   help="exact lines on N local processes (default 1: in-process); output identical")
-    w.add_argument("--scheduler", metavar="ADDR", default=None,
-                   help="exact lines on a Dask scheduler tcp://HOST:PORT, or 'local' for a local cluster")
-    p.add_argument("--local-workers", type=_whole("--local-workers", 1, 1024), default=2,
-                   help="workers of the --scheduler local cluster (1..1024, default 2)")
+    executor_options(p, "exact lines")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
     g.add_argument("--csv", action="store_true",

@@ -162,3 +162,26 @@ def certify_options(p, what: str = "each orbit", proves: str = "a unique root in
                    help=f"prove {what} with ball arithmetic (python-flint): {proves}; adds a certificate (docs/json.md)")
     p.add_argument("--certify-prec", type=whole("--certify-prec", 53, 4096), default=128,
                    help="working precision of --certify in bits (53..4096, default 128)")
+
+
+def executor_options(p, what: str = "chunks"):
+    """--workers N | --scheduler ADDR, --local-workers: the one executor of every sweep
+    (executor.py: in-process, local processes, or Dask)."""
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--workers", type=whole("--workers", 1, 1024), default=1,
+                   help=f"{what} on N local processes (1..1024; default 1: in-process); the output is identical")
+    g.add_argument("--scheduler", metavar="ADDR", default=None,
+                   help=f"{what} on a Dask scheduler tcp://HOST:PORT, or 'local' for a local cluster")
+    p.add_argument("--local-workers", type=whole("--local-workers", 1, 1024), default=2,
+                   help="workers of the --scheduler local cluster (1..1024, default 2)")
+
+
+def executor_kw(a) -> dict:
+    """workers= and scheduler= for executor.run_tasks from :func:`executor_options`, the
+    scheduler address checked (call it before any work: a bad address fails at once)."""
+    from .errors import GearRattleError
+    if a.scheduler and a.scheduler != "local" and not a.scheduler.startswith(("tcp://", "tls://", "inproc://")):
+        raise GearRattleError(f"--scheduler must be tcp://HOST:PORT or 'local' (got {a.scheduler!r})")
+    if a.scheduler == "local":
+        return dict(workers=a.local_workers, scheduler="local")
+    return dict(workers=a.workers, scheduler=a.scheduler)

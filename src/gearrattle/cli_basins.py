@@ -67,40 +67,27 @@ def model_args(p):
 
 
 def sweep_args(p):
-    from .cli_args import number, whole
+    from .cli_args import executor_options, number, whole
     from .simulation import PERIODS_MAX
     p.add_argument("--periods", type=number("--periods", 0, hi=PERIODS_MAX), default=None,
                    help="budget of forcing periods per start, in (0, 1e7] (default 10 damping times, 20/δ)")
     p.add_argument("--m-max", type=whole("--m-max", 1, 200), default=24, help="largest period tried, 1..200 (default 24)")
     p.add_argument("--store", metavar="PATH", default=None,
                    help="zarr store (default: gearrattle-<command>-<hash>.zarr here, named by the sweep's definition)")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--workers", type=whole("--workers", 1, 1024), default=1,
-                   help="local processes (1..1024; default 1: in-process); with --scheduler local, Dask workers")
-    g.add_argument("--scheduler", metavar="ADDR", default=None,
-                   help="Dask scheduler address tcp://HOST:PORT, or 'local' for a local cluster")
-    p.add_argument("--local-workers", type=whole("--local-workers", 1, 1024), default=2,
-                   help="workers of the --scheduler local cluster (1..1024, default 2)")
+    executor_options(p, "chunks of grid rows")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
 
 
 def params_of(a):
-    from .cli_args import fmt
+    from .cli_args import executor_kw, fmt
     from .params import Params
     kappa = None if math.isinf(a.kappa) else a.kappa
     p = Params(a.delta, a.eps, a.beta, kappa)
     if a.r is not None and kappa is not None:
         raise GearRattleError(f"--r (restitution) applies to the impacting model only (--kappa inf); the PWL "
                               f"contact model (κ = {fmt(kappa)}) has none")
-    if a.scheduler and a.scheduler != "local" and not a.scheduler.startswith(("tcp://", "tls://", "inproc://")):
-        raise GearRattleError(f"--scheduler must be tcp://HOST:PORT or 'local' (got {a.scheduler!r})")
+    executor_kw(a)  # a bad --scheduler fails before any work
     return p, 1.0 if a.r is None else a.r
-
-
-def executor_kw(a):
-    if a.scheduler == "local":
-        return dict(workers=a.local_workers, scheduler="local")
-    return dict(workers=a.workers, scheduler=a.scheduler)
 
 
 def attractor_json(name, att):
@@ -114,6 +101,7 @@ def attractor_json(name, att):
 def run(a) -> int:
     from .census import basins
     from .cli import _envelope, _json_out
+    from .cli_args import executor_kw
     from .cli_simulate import _check_destination
     p, r = params_of(a)
     if a.plot:

@@ -7,7 +7,7 @@ import contextlib
 import json
 import math
 
-from .cli_args import number, whole
+from .cli_args import executor_kw, executor_options, number, whole
 
 _DESCRIPTION = """\
 A gear pair in the units an engineer has, converted to the non-dimensional (δ, ε, β, κ) of
@@ -110,13 +110,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="largest period the census tries, 1..200 (default 24)")
     c.add_argument("--chunk", type=whole("--chunk", 1, 100000), default=16,
                    help="starts per executor task (default 16; fixed, so that labels do not depend on --workers)")
-    w = c.add_mutually_exclusive_group()
-    w.add_argument("--workers", type=whole("--workers", 1, 1024), default=1,
-                   help="chunks on local processes (1..1024; default 1: in-process)")
-    w.add_argument("--scheduler", metavar="ADDR", default=None,
-                   help="Dask scheduler address tcp://HOST:PORT, or 'local' for a local cluster")
-    c.add_argument("--local-workers", type=whole("--local-workers", 1, 1024), default=2,
-                   help="workers of the --scheduler local cluster (1..1024, default 2)")
+    executor_options(c, "chunks of starts")
     c.add_argument("--no-census", "--no-sample", dest="no_census", action="store_true",
                    help="skip the census (then design does not say whether the gears rattle)")
     p.add_argument("--progress", action="store_true", help="show progress bars even when stderr is not a terminal")
@@ -213,13 +207,10 @@ def run(a) -> int:
     import sys
 
     from . import schema
-    from .cli_basins import executor_kw
     from .design import assess, from_physical
-    from .errors import GearRattleError
     g = gearbox_from_args(a)
     forcing = "paper" if a.paper_forcing else "derived"
-    if a.scheduler and a.scheduler != "local" and not a.scheduler.startswith(("tcp://", "tls://", "inproc://")):
-        raise GearRattleError(f"--scheduler must be tcp://HOST:PORT or 'local' (got {a.scheduler!r})")
+    ex = executor_kw(a)  # a bad --scheduler fails before any work
     from_physical(**g.as_dict(), forcing=forcing)  # bad physical data fails before any work
     show = bool(a.progress) or sys.stderr.isatty()
     bar = _bar(a, "design: orbits")
@@ -235,7 +226,7 @@ def run(a) -> int:
     try:
         r = assess(g, m_max=a.m_max, forcing=forcing, run_census=not a.no_census, starts=a.starts, seed=a.seed,
                    periods=a.periods, census_m_max=a.census_m_max, progress=show, orbit_progress=orbit_progress,
-                   chunk=a.chunk, **executor_kw(a))
+                   chunk=a.chunk, **ex)
     finally:
         if bar is not None:
             bar.close()

@@ -35,7 +35,7 @@ strobe y/beta of the up sweep and the down sweep in two colours."""
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    from .cli_args import HUGE, model_options, number, restitution_option, whole
+    from .cli_args import HUGE, executor_options, model_options, number, restitution_option, whole
     from .diagram import PARAMETERS
     from .simulation import PERIODS_MAX, T0_MAX, T0_WHY
 
@@ -80,13 +80,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="zarr store (default: gearrattle-diagram-<hash>.zarr here, named by the sweep's definition)")
     p.add_argument("--chunk", type=whole("--chunk", 1, 100_000), default=None, metavar="N",
                    help="values per stored segment (default: an eighth of --steps)")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--workers", type=whole("--workers", 1, 1024), default=1,
-                   help="local processes (1..1024; default 1: in-process); with --scheduler local, Dask workers")
-    g.add_argument("--scheduler", metavar="ADDR", default=None,
-                   help="Dask scheduler address tcp://HOST:PORT, or 'local' for a local cluster")
-    p.add_argument("--local-workers", type=whole("--local-workers", 1, 1024), default=2,
-                   help="workers of the --scheduler local cluster (1..1024, default 2)")
+    executor_options(p, "sweeps and branches")
     p.add_argument("--out", metavar="FILE", default=None,
                    help="the figure, .png or .pdf (default: the store's name with .png)")
     p.add_argument("--progress", action="store_true", help="a progress bar on stderr even when it is not a terminal")
@@ -110,7 +104,7 @@ def _figure_path(a, store):
 
 def run(a) -> int:
     from .cli import _envelope, _json_out
-    from .cli_args import fmt
+    from .cli_args import executor_kw, fmt
     from .diagram import run_sweep
     from .params import Params
 
@@ -118,15 +112,12 @@ def run(a) -> int:
     if a.r is not None and p.kappa is not None:
         raise GearRattleError(f"--r (restitution) applies to the impacting model only (omit --kappa); the PWL "
                               f"contact model (κ = {fmt(p.kappa)}) has none")
-    if a.scheduler and a.scheduler != "local" and not a.scheduler.startswith(("tcp://", "tls://", "inproc://")):
-        raise GearRattleError(f"--scheduler must be tcp://HOST:PORT or 'local' (got {a.scheduler!r})")
+    ex = executor_kw(a)  # a bad --scheduler fails before any work
     if a.out:
         _figure_path(a, "")
         from .cli_simulate import _check_destination
         _check_destination(a.out)
     r = 1.0 if a.r is None else a.r
-    ex = dict(workers=a.local_workers, scheduler="local") if a.scheduler == "local" else \
-        dict(workers=a.workers, scheduler=a.scheduler)
     res = run_sweep(p, a.param, a.lo, a.hi, a.steps, r=r, both_ways=a.both_ways, starts=_starts(a), t0=a.t0,
                     settle=a.settle, extend=a.extend, samples=a.samples, m_max=a.m_max, rtol=a.rtol,
                     families=a.families, digits=a.digits, max_steps=a.max_steps, store=a.store, chunk=a.chunk,
