@@ -93,6 +93,11 @@ def test_three_attractors_at_small_damping(three):
     assert len(_check_orbits(res, P3, R3)) == 2
     assert res["undecided"] == 0
     assert all(0.05 < f < 0.8 for f in res["fractions"].values()), res["fractions"]
+    # Every rattling start was captured in a ball certify.contraction_ball proved (python-flint).
+    pytest.importorskip("flint")
+    for a in res["attractors"]:
+        if a["type"] != "silent":
+            assert a["proven"] and all(a["proven"]) and min(a["radius"]) > 1e-4, a["type"]
 
 
 def test_chaotic_attractor_is_labelled_chaotic():

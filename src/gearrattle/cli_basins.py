@@ -95,7 +95,21 @@ def attractor_json(name, att):
     if att.get("lyapunov") is not None:
         out["lyapunov"] = att["lyapunov"]
         out["lyapunov_se"] = att.get("lyapunov_se")
+    if att.get("radius"):
+        # The capture balls round the strobe points (census.py): radius in the eigen-
+        # coordinates w, and whether certify.contraction_ball proved it (else sampled).
+        out["capture"] = {"radius": [float(x) for x in att["radius"]],
+                          "proven": [bool(x) for x in (att.get("proven") or [False] * len(att["radius"]))]}
     return out
+
+
+def decided_by(how) -> dict:
+    """Starts per way of deciding (census.HOW names), in HOW order, zeros left out."""
+    import numpy as np
+
+    from .census import HOW
+    how = np.asarray(how)
+    return {name: int(np.sum(how == code)) for name, code in HOW.items() if np.any(how == code)}
 
 
 def run(a) -> int:
@@ -115,7 +129,7 @@ def run(a) -> int:
         _json_out(_envelope("basins", head, warnings=p.regime_warnings(), grid=list(a.grid),
                             fractions=res["fractions"], intervals=res["intervals"],
                             attractors=[attractor_json(n, at) for n, at in zip(res["names"], res["attractors"])],
-                            undecided=res["undecided"], store=res["store"],
+                            undecided=res["undecided"], decided_by=decided_by(res["how"]), store=res["store"],
                             **({"plot": a.plot} if a.plot else {})))
         return 0
     n = a.grid[0] * a.grid[1]
@@ -126,10 +140,15 @@ def run(a) -> int:
         if at.get("orbit"):
             mult = at["orbit"]["multipliers"]
             extra = f"  |λ| = {max(math.hypot(*z) for z in mult):.6g}"
+            if at.get("radius"):
+                pr = at.get("proven") or []
+                extra += ("; capture balls proven" if pr and all(pr) else
+                          f"; capture balls proven at {sum(map(bool, pr))} of {len(at['radius'])} points (else sampled)")
         elif at.get("lyapunov") is not None:
             extra = f"  λ_max = {at['lyapunov']:.3g} ± {at['lyapunov_se']:.2g} per period"
         print(f"  {name:14s} {c / n:7.2%}  [{lo:.2%}, {hi:.2%}]{extra}")
     print(f"  undecided      {res['undecided']} start(s)")
+    print("  decided by     " + ", ".join(f"{k} {v}" for k, v in decided_by(res["how"]).items()))
     if a.plot:
         print(f"figure: {a.plot}")
     sys.stdout.flush()

@@ -174,8 +174,8 @@ COMMANDS = {
     # basins (census.py): fractions per label, their 95 % Wilson intervals, one attractor per label.
     "basins": {"grid": [int], "fractions": {"*": NUMBER}, "intervals": {"*": [NUMBER]},
                "attractors": [{"label": str, "type": str, "orbit": Null(ORBIT), "lyapunov?": NUMBER,
-                               "lyapunov_se?": NUMBER}],
-               "undecided": int, "store": str, "plot?": str},
+                               "lyapunov_se?": NUMBER, "capture?": {"radius": [NUMBER], "proven": [bool]}}],
+               "undecided": int, "decided_by": {"*": int}, "store": str, "plot?": str},
     # diagram (diagram.py): brute-force sweeps (strobe samples per value) and the exact branches over them.
     "diagram": {"param": OneOf("eps", "delta", "beta", "kappa", "r"), "values": [NUMBER], "settle": int,
                 "samples": int, "backend": OneOf("kernel", "simulate"),
