@@ -7,8 +7,7 @@ kernel back end, in-process (the kernel on numba's threads) and with two worker
 processes (one kernel thread each). The baseline, measured in the same run, is the
 interpreted back end (``backend="python"``: the same kernel code without numba) on an
 11 × 11 subgrid of the map, given the attractors the map's seeding census found (so
-both time simulation and verdicts only), scaled by the number of starts; the one-period
-``batch`` back end is timed the same way (informational).
+both time simulation and verdicts only), scaled by the number of starts.
 
 ``python -m bench.bench_basins --refine`` prints the grid-refinement table instead
 (101², 201², 401²: fractions with 95 % Wilson intervals and the time of each).
@@ -65,7 +64,6 @@ def run() -> list[dict]:
     with tempfile.TemporaryDirectory() as tmp:
         out = {w: _map(201, tmp, workers=w) for w in (1, 2)}
         per_py = _baseline(out[1][1], "python")
-        per_batch = _baseline(out[1][1], "batch")
         for workers, (t, res) in out.items():
             rows.append(dict(name=f"basins 201² δ=2e-3, {'in-process' if workers == 1 else '--workers 2'} (s)",
                              value=t, unit="s", baseline=per_py * 201**2, ratio=per_py * 201**2 / t,
@@ -73,9 +71,6 @@ def run() -> list[dict]:
             rows.append(dict(name=f"  … {workers} worker(s): attractors {len(res['names'])}, undecided "
                                   f"{res['undecided']}", value=float(len(res["names"])), unit="", baseline=None,
                              ratio=None, target="≥ 3 attractors, few undecided"))
-        t1 = out[1][0]
-        rows.append(dict(name="  … vs batch back end (one period per call), in-process", value=t1, unit="s",
-                         baseline=per_batch * 201**2, ratio=per_batch * 201**2 / t1, target="(informational)"))
     rows.append(dict(name="  load average (1 min) after the bench", value=os.getloadavg()[0], unit="",
                      baseline=None, ratio=None, target="(informational)"))
     return rows

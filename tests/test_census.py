@@ -6,7 +6,7 @@ starts reaches at least two coexisting stable rattling orbits; at δ = 2e-3, ε 
 of a small grid is decided; each attractor's exact orbit (engine refinement) returns to
 its strobe point after m periods of the exact simulator; at δ = 1e-2, ε = 0.3, r = 0.95
 the starts settle on a chaotic attractor (largest Lyapunov exponent clearly > 0); the
-compiled kernel, the interpreted kernel and the one-period batch back end give identical
+compiled kernel (many periods per call) and the interpreted kernel give identical
 labels (also at a forcing phase t0 ≠ 0); a sweep interrupted after some chunks and run
 again recomputes none of them and gives the same labels; in-process, two local processes
 and a Dask local cluster give identical labels.
@@ -114,18 +114,18 @@ def test_chaotic_attractor_is_labelled_chaotic():
 
 @pytest.mark.parametrize("t0", [0.0, 0.25])
 def test_backends_give_identical_labels(t0):
-    """Compiled kernel (many periods per call), the interpreted kernel, and simulate_batch
-    one period per call: the same labels and attractors."""
+    """Compiled kernel (many periods per call at t0 = 0, one call per period at t0 = 0.25)
+    and the interpreted kernel: the same labels and attractors."""
     _, _, Y, V = grid_starts(5, 4, (-0.12, 0.12), (-0.25, 0.25))
     spec = dict(delta=P3.delta, eps=P3.eps, beta=P3.beta, kappa=None, r=R3, t0=t0, periods=400, m_max=6)
-    outs = {be: census_chunk({**spec, "backend": be}, Y, V) for be in ("kernel", "python", "batch")}
+    outs = {be: census_chunk({**spec, "backend": be}, Y, V) for be in ("kernel", "python")}
     ref = outs["kernel"]
     assert np.all(ref["code"] >= 0)
     for be, out in outs.items():
         np.testing.assert_array_equal(out["code"], ref["code"], err_msg=be)
         assert [a["type"] for a in out["attractors"]] == [a["type"] for a in ref["attractors"]], be
     assert len({a["type"] for a in ref["attractors"]}) >= 2
-    # The sampled contraction bound, checked: every captured start, run on, converges to
+    # The contraction bound (proven or sampled), checked: every captured start, run on, converges to
     # its orbit's strobe points.
     from gearrattle.census import HOW, Attractor, _distance
     cap = np.nonzero(ref["how"] == HOW["captured"])[0]
@@ -210,14 +210,10 @@ def test_resume_reuses_the_seed_attractors(tmp_path, three):
 def test_last_event_and_event_statistics():
     """census_chunk's per-start event statistics agree with the exact simulator's events:
     the time of the last boundary event, the events, the impacts and their largest speed
-    (counting the wall rule's impact at t0); the batch back end (no event times) gives
-    the end of that event's period."""
+    (counting the wall rule's impact at t0)."""
     _, _, Y, V = grid_starts(5, 4, (-0.12, 0.12), (-0.25, 0.25))
     spec = dict(delta=P3.delta, eps=P3.eps, beta=P3.beta, kappa=None, r=R3, t0=0.0, periods=400, m_max=6)
     out = census_chunk(spec, Y, V)
-    bat = census_chunk({**spec, "backend": "batch"}, Y, V)
-    np.testing.assert_array_equal(bat["events"], out["events"])
-    assert np.all(np.isnan(bat["speed_mean"]))
     for i in range(Y.size):
         tr = simulate(P3.delta, P3.eps, P3.beta, None, y0=Y[i], v0=V[i], t0=0.0, periods=out["periods"][i], r=R3)
         bnd = [e for e in tr.events if e[1] in ("impact", "contact_entry", "contact_exit")]
@@ -227,7 +223,6 @@ def test_last_event_and_event_statistics():
         assert out["speed_mean"][i] == pytest.approx(sum(hits) / len(hits), rel=1e-9)
         # (A silent start chatters onto +β: its last impact ends a Zeno sequence, ~1e-9 apart.)
         assert out["last_event"][i] == pytest.approx(float(bnd[-1][0]), abs=1e-7)
-        assert out["last_event"][i] <= bat["last_event"][i] <= out["last_event"][i] + 1
     quiet = census_chunk({**spec, "periods": 20}, np.array([0.12]), np.array([0.0]))  # resting on +β
     assert quiet["events"][0] == 0 and np.isnan(quiet["last_event"][0]) and np.isnan(quiet["speed_max"][0])
 

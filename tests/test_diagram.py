@@ -172,23 +172,3 @@ def test_bad_input_exits_2_naming_the_option(tmp_path, capsys, extra, option):
     assert exc.value.code == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and option in err, err
-
-
-def test_a_fold_at_a_period_doubling_is_the_pitchfork():
-    """A period-2 path that turns back at the period doubling of a period-1 branch ends there."""
-    from gearrattle.diagram import _pitchforks
-    orbit = {"multipliers": [[1.0, 0.0], [0.99, 0.0]], "margin": 0.1}
-    pd = {"kind": "period-doubling", "value": 1.0, "at": 0.5, "y": [0.5], "v": [0.0], "orbit": orbit}
-    fold = {"kind": "fold", "value": 1.0, "at": 2.5, "y": [0.5, 0.5], "v": [0.0, 0.0], "orbit": orbit}
-    pt = lambda x, y: {"value": x, "stable": True, "y": [y, -y], "v": [0.0, 0.0]}  # noqa: E731
-    one = {"type": "P(1,1,0)", "period": 1, "start": 0.9, "points": [pt(0.9, 0.5), pt(1.1, 0.5)], "events": [pd]}
-    two = {"type": "P(2,2,0)", "period": 2, "start": 1.2,
-           "points": [pt(1.2, 0.7), pt(1.1, 0.6), pt(1.01, 0.52), pt(1.1, 0.4), pt(1.2, 0.3)], "events": [fold]}
-    _pitchforks([one, two])
-    assert [q["value"] for q in two["points"]] == [1.2, 1.1, 1.01, 1.0]
-    assert two["events"] == [] and two["pitchfork"] == 1.0 and one["events"] == [pd]
-    rev = {"type": "P(2,2,0)", "period": 2, "start": 1.25,
-           "points": [pt(1.2, 0.3), pt(1.1, 0.4), pt(1.01, 0.52), pt(1.1, 0.6), pt(1.25, 0.7)],
-           "events": [{**fold, "at": 1.5}]}
-    _pitchforks([one, rev])
-    assert [q["value"] for q in rev["points"]] == [1.0, 1.01, 1.1, 1.25]

@@ -160,34 +160,6 @@ def _nudge(p: Params, t: float, y, v):
     return on, v
 
 
-def _advance_batch(p: Params, r: float, y, v, t: float, n: int, threads=None):
-    """The reference back end: :func:`gearrattle.batch.simulate_batch`, one period per call.
-
-    Returns S (rows, n, 2), the strobe states at t+1 … t+n; C (rows, n, 3), the events
-    per period (at +β, at −β: contact entries or impacts; all boundary events); the
-    kernel status per row (0 ok); and Q, per period and row: ``speed_sum``, ``speed_max``
-    (of |y'| at the impacts or contact entries) and ``last`` (time of the period's last
-    boundary event, NaN if none). simulate_batch keeps no events: here ``last`` is the
-    end of the period (resolution one period) and the speeds are NaN."""
-    from .batch import simulate_batch
-    N = y.size
-    S = np.empty((N, n, 2))
-    C = np.zeros((N, n, 3), dtype=np.int64)
-    for q in range(n):
-        on, vv = _nudge(p, t + q, y, v)
-        res = simulate_batch(p.delta, p.eps, p.beta, p.kappa, y0=y, v0=vv, t0=t + q, periods=1, r=r)
-        y, v = res.y, res.v
-        S[:, q, 0], S[:, q, 1] = y, v
-        C[:, q, 0], C[:, q, 1], C[:, q, 2] = res.n_plus, res.n_minus, res.n_events
-        if on.any():  # the nudge's impact is not an event of the trajectory
-            C[on, q, 2] -= 1
-            C[on, q, 0] -= vv[on] > 0
-            C[on, q, 1] -= vv[on] < 0
-    last = np.where(C[:, :, 2] > 0, t + 1 + np.arange(n)[None, :], np.nan)
-    nan = np.full((N, n), np.nan)
-    return S, C, np.zeros(N, dtype=np.int64), {"speed_sum": nan, "speed_max": nan.copy(), "last": last}
-
-
 def _advance_kernel(flavour):
     """A back end on :func:`gearrattle.kernel.run_kernel` (``flavour`` "compiled" or
     "python"): n periods in one call when t is a whole number (the kernel's strobe samples
@@ -278,11 +250,14 @@ def _default_backend() -> str:
     return "kernel" if default_flavour() == "compiled" else "python"
 
 
-#: name → back end ``advance(params, r, y, v, t, n, threads)`` → (S, C, status), see
-#: :func:`_advance_batch`. "kernel": the compiled event kernel, many periods per call (the
-#: default when numba is installed); "python": the same kernel interpreted; "batch":
-#: simulate_batch one period per call (the reference of the first census).
-BACKENDS = {"kernel": _advance_kernel("compiled"), "python": _advance_kernel("python"), "batch": _advance_batch}
+#: name → back end ``advance(params, r, y, v, t, n, threads)`` → (S, C, status, Q): S (rows,
+#: n, 2) the strobe states at t+1 … t+n; C (rows, n, 3) the events per period (at +β, at −β:
+#: contact entries or impacts; all boundary events); the kernel status per row (0 ok); Q per
+#: period and row: ``speed_sum``, ``speed_max`` (|y'| at the impacts or contact entries) and
+#: ``last`` (time of the period's last boundary event, NaN if none). "kernel": the compiled
+#: event kernel, many periods per call (the default when numba is installed); "python": the
+#: same kernel interpreted (the fallback without numba).
+BACKENDS = {"kernel": _advance_kernel("compiled"), "python": _advance_kernel("python")}
 
 
 # -- starts --------------------------------------------------------------------------------
@@ -680,9 +655,8 @@ def census_chunk(spec: dict, y0, v0) -> dict:
     exit — NaN if none: for a start labelled silent, the moment it fell silent, so it
     rattled for last_event − t0 periods), ``events`` (boundary events), ``hits``
     (impacts, or contact entries in the PWL model) and ``speed_mean``, ``speed_max``
-    (|y'| at those hits, NaN without any). They come from the kernel's recorded events;
-    the "batch" back end keeps none, so there ``last_event`` is the end of the period of
-    the last event and the speeds are NaN. Python work per check is a fixed number of
+    (|y'| at those hits, NaN without any). They come from the kernel's recorded events.
+    Python work per check is a fixed number of
     numpy operations over the live starts (plus one engine refinement per new attractor).
     """
     from .attractor import SETTLE_DAMPING_TIMES
@@ -763,7 +737,7 @@ def census_chunk(spec: dict, y0, v0) -> dict:
         mask = np.arange(n)[None, :] < cut[rows][:, None]
         n_ev[rows] += np.sum(C[:, :, 2] * mask, axis=1)
         n_hit[rows] += np.sum((C[:, :, 0] + C[:, :, 1]) * mask, axis=1)
-        v_sum[rows] += np.sum(np.where(mask, Q["speed_sum"], 0.0), axis=1)  # NaN stays NaN (batch)
+        v_sum[rows] += np.sum(np.where(mask, Q["speed_sum"], 0.0), axis=1)
         with np.errstate(invalid="ignore"):
             for acc, key in ((v_max, "speed_max"), (last_ev, "last")):
                 q = Q[key]

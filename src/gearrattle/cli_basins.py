@@ -10,7 +10,7 @@ from .errors import GearRattleError
 
 _DESCRIPTION = """\
 Basins of attraction of eq. (14) at phase t0: every start of an NY x NV grid over
---y-range x --v-range (end to end) is simulated by the batch back end and labelled:
+--y-range x --v-range (end to end) is simulated by the event kernel and labelled:
 silent, a periodic orbit (refined exactly by the engine of `gearrattle orbit`, once
 per distinct attractor, with its type and multipliers; a start is labelled early
 once it enters the orbit's contraction neighbourhood, whose remainder constant is
@@ -41,10 +41,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--v-range", type=number("--v-range", -1e100, strict=False, hi=1e100), nargs=2, required=True,
                    metavar=("C", "D"), help="y' from C to D")
     sweep_args(p)
-    p.add_argument("--backend", choices=("kernel", "python", "batch"), default=None,
+    p.add_argument("--backend", choices=("kernel", "python"), default=None,
                    help="simulation back end of the census: the compiled event kernel, many periods per call "
-                        "(default when numba is installed), the same kernel interpreted (python), or "
-                        "simulate_batch one period per call (batch)")
+                        "(default when numba is installed), or the same kernel interpreted (python)")
     p.add_argument("--plot", metavar="FILE", default=None, help="write the basin map (one colour per attractor)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
     p.set_defaults(func=run)

@@ -41,11 +41,10 @@ engine refuses is reported with the reason. Each seed is continued over the whol
 in both directions (:func:`gearrattle.continuation.continue_orbit`: every point an
 exact, checked orbit with its own multipliers; round folds), with its events fold,
 period-doubling and grazing located exactly; a path is cut where it leaves [lo, hi].
-Followed towards the period doubling it was born in, a period-2N branch meets the
-period-N orbit run twice (a root of the same gluing equations: the period doubling is a
-pitchfork of the doubled map) and could walk on along it; the path is cut at the first
-point whose strobe states repeat after N periods, and closed by that period doubling's
-point (the N states twice, the multipliers squared) when the period-N branch has it.
+Followed towards the period doubling it was born in, a period-2N branch ends there
+(continuation.py locates that period doubling on the period-N orbit and stops); the path
+is closed by that point (the N states twice, the multipliers squared) when the period-N
+branch has it.
 
 **Scale-out and store.** Sweeps are independent tasks of one executor
 (:func:`gearrattle.executor.run_tasks`: in-process, local processes, Dask); inside a
@@ -228,10 +227,12 @@ def _clip(pars, y):
 def periodicity(samples: np.ndarray, beta: float, m_max: int) -> list:
     """Strobe residuals r_m = max_k |X_k − X_{k−m}|, m = 1 … min(m_max, K/2), over the K
     samples (rows (y, y'); y in units of β, y' of 2πβ)."""
+    from .attractor import strobe_residuals  # the one periodicity test (diagnose, census)
     samples = np.asarray(samples, dtype=float)
-    scale = np.array([beta, 2 * math.pi * beta])
-    return [float((np.abs(samples[m:] - samples[:-m]) / scale).max())
-            for m in range(1, min(m_max, len(samples) // 2) + 1)]
+    k = min(m_max, len(samples) // 2)
+    if k < 1:
+        return []
+    return strobe_residuals(samples[None], k, len(samples), (beta, 2 * math.pi * beta))[0].tolist()
 
 
 def _period(samples, beta, m_max, rtol) -> tuple:
@@ -700,7 +701,6 @@ def find_branches(spec: dict, values, sweeps, progress: bool = False, workers: i
         rounds[1].append(("sweep", value, (y, v, m), lab))
     run(rounds[1])
     _join_pitchforks(out)
-    _pitchforks(out)
     for b in out:
         del b["joins"]
     return out, refused
@@ -769,13 +769,7 @@ def follow(orb, spec, value, lo, hi, seed="") -> dict:
             if not lo - tol <= float(v) <= hi + tol:
                 end = f"left the range [{lo:g}, {hi:g}] of the diagram at {param} = {float(v):.10g}"
                 break
-            st = branch_strobe(o)
-            if pts and _doubled(o, st):
-                end = (f"joined the doubled period-{o.period // 2} orbit at {param} = {float(v):.10g}: the "
-                       f"period doubling there is its branch point (a pitchfork of the doubled map)")
-                joined[len(halves)] = True
-                break
-            pts.append((float(v), o, st))
+            pts.append((float(v), o, branch_strobe(o)))
         if parent and end == br.end:
             joined[len(halves)] = True
         evs = _place(events, pts, hi - lo, orb.params.beta, terminal=end == br.end and not parent)
@@ -791,16 +785,6 @@ def follow(orb, spec, value, lo, hi, seed="") -> dict:
             "events": [{"kind": k, "value": float(v), "exact": _exact(v, digits), "at": float(i),
                         **_strobe_json(o), "orbit": o.as_json()} for (i, k, v, o) in events],
             "ends": ends, "joins": joined}
-
-
-def _doubled(orb, st) -> bool:
-    """Is this period-2N orbit a period-N orbit run twice (its strobe states ``st`` N-periodic)?"""
-    n = orb.period
-    if n % 2:
-        return False
-    st = np.array(st)
-    scale = np.array([orb.params.beta, 2 * math.pi * orb.params.beta])
-    return bool(np.max(np.abs(st[: n // 2] - st[n // 2:]) / scale) < 1e-9)
 
 
 def _exact(v, digits):
@@ -836,36 +820,3 @@ def _place(events, pts, span, beta, terminal=False):
             out.append((at + 0.5, kind, v, o))  # v exact (mpf): the event's "exact" digits
             start = at
     return out
-
-
-def _pitchforks(branches: list):
-    """A period-2N branch's fold at a period doubling of a period-N branch is the pitchfork of
-    the doubled map (module docstring), not a fold of the diagram: the 2N path is cut there
-    (its far half repeats it shifted by N periods) and ends on that point."""
-    pds = [(b["period"], e["value"]) for b in branches for e in b["events"] if e["kind"] == "period-doubling"]
-    for b in branches:
-        for e in list(b["events"]):
-            if e["kind"] != "fold" or e not in b["events"]:
-                continue
-            if not any(2 * n == b["period"] and abs(e["value"] - v) <= 1e-8 * abs(v) for n, v in pds):
-                continue
-            cut = e["at"]
-            o = e["orbit"]
-            end = {"value": e["value"], "y": e["y"], "v": e["v"], "multipliers": o["multipliers"],
-                   "margin": o["margin"]}
-            if cut < _start_index(b):  # the far half lies below the start
-                off = int(math.ceil(cut))
-                b["points"] = [{**end, "stable": b["points"][off]["stable"]}] + b["points"][off:]
-                b["events"] = [x for x in b["events"] if x["at"] > cut]
-                for x in b["events"]:
-                    x["at"] -= off - 1
-            else:
-                keep = int(math.floor(cut)) + 1
-                b["points"] = b["points"][:keep] + [{**end, "stable": b["points"][keep - 1]["stable"]}]
-                b["events"] = [x for x in b["events"] if x["at"] < cut]
-            b["pitchfork"] = e["value"]
-
-
-def _start_index(b) -> float:
-    return min(range(len(b["points"])), key=lambda i: abs(b["points"][i]["value"] - b["start"]))
-

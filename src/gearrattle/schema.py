@@ -189,7 +189,7 @@ COMMANDS = {
                                    "events": [{"kind": OneOf("fold", "period-doubling", "grazing"), "value": NUMBER,
                                                "exact": str, "at": NUMBER, "y": [NUMBER], "v": [NUMBER],
                                                "orbit": ORBIT}],
-                                   "ends": [str], "pitchfork?": NUMBER}]),
+                                   "ends": [str]}]),
                 "refused": [{"value": NUMBER, "seed": str, "reason": str}], "store": str, "figure": str},
     "simulate": {"attractor": str, "attractor_reason": str, "status": str,
                  "final": {"t": NUMBER, "y": NUMBER, "dy": NUMBER},
