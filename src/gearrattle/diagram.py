@@ -352,6 +352,7 @@ def run_sweep(params: Params, param: str, lo: float, hi: float, steps: int, *, r
     import xarray as xr
 
     from .cli_args import version
+    from . import executor
     from .store import SweepStore
 
     values = sweep_values(lo, hi, steps, param)
@@ -425,8 +426,9 @@ def run_sweep(params: Params, param: str, lo: float, hi: float, steps: int, *, r
     cluster = None
     if scheduler == "local":
         # One cluster for every round (why: a LocalCluster per round costs seconds each).
-        cluster, scheduler = _local_cluster(workers, dask_processes)
-    bar = _bar(total, sum(1 for s in segs for k, _ in segs[s] if k in done), progress)
+        cluster, scheduler = executor.local_cluster(workers, dask_processes)
+    bar = executor.progress_bar(total, sum(1 for s in segs for k, _ in segs[s] if k in done), progress,
+                                "diagram", unit="segment")
     try:
         pending = {s: 0 for s in range(S)}
         while True:
@@ -487,28 +489,6 @@ def run_sweep(params: Params, param: str, lo: float, hi: float, steps: int, *, r
             cluster.close()
     return {"values": [float(x) for x in values], "sweeps": out_sweeps, "branches": brs, "refused": refused,
             "store": st.path, "spec": spec, "segments": total, "computed": computed, "branches_computed": found}
-
-
-def _bar(total, done, progress, desc="diagram", unit="segment"):
-    """A tqdm bar on stderr (with the time left), or None."""
-    if not progress:
-        return None
-    import sys
-
-    from tqdm import tqdm
-    return tqdm(total=total, initial=done, desc=desc, unit=unit, file=sys.stderr, leave=False,
-                dynamic_ncols=True, smoothing=0.1)
-
-
-def _local_cluster(workers, processes):
-    try:
-        from distributed import LocalCluster
-    except ImportError:
-        raise GearRattleError("--scheduler needs dask and distributed: pip install 'gearrattle[sweep]'") from None
-    # Threads of one process share mpmath's global precision (executor.py): several workers are processes.
-    n = max(int(workers), 1) if processes else 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=None)
-    return cluster, cluster.scheduler_address
 
 
 def _segment_task(spec, values, y, v, tau, first):

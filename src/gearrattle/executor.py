@@ -32,12 +32,29 @@ def describe(workers: int = 1, scheduler: str | None = None) -> str:
     return "in-process" if workers <= 1 else f"{workers} local processes"
 
 
-def _bar(total, done, progress, desc):
+def progress_bar(total, done, progress, desc, unit="chunk"):
+    """A tqdm bar on stderr (with the time left) for ``total`` units, ``done`` of them
+    finished earlier; None without ``progress``."""
     if not progress:
         return None
     from tqdm import tqdm
-    return tqdm(total=total, initial=done, desc=desc, unit="chunk", file=sys.stderr, leave=False,
+    return tqdm(total=total, initial=done, desc=desc, unit=unit, file=sys.stderr, leave=False,
                 dynamic_ncols=True, smoothing=0.1)
+
+
+def local_cluster(workers, processes=True):
+    """A Dask LocalCluster of ``workers`` single-threaded workers, and its address.
+
+    Threads of one process share mpmath's global precision (workdps saves and restores
+    it), so concurrent threads would corrupt each other's digits: more than one worker
+    means processes."""
+    try:
+        from distributed import LocalCluster
+    except ImportError:
+        raise GearRattleError("--scheduler needs dask and distributed: pip install 'gearrattle[sweep]'") from None
+    n = max(int(workers), 1) if processes else 1
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=None)
+    return cluster, cluster.scheduler_address
 
 
 def run_tasks(fn, tasks, on_result, *, workers: int = 1, scheduler: str | None = None,
@@ -46,7 +63,7 @@ def run_tasks(fn, tasks, on_result, *, workers: int = 1, scheduler: str | None =
     on this process as each completes. ``done``: chunks finished earlier (for the bar).
     An exception in ``on_result`` stops the sweep (what remains is not started)."""
     tasks = list(tasks)
-    bar = _bar(len(tasks) + done, done, progress, desc)
+    bar = progress_bar(len(tasks) + done, done, progress, desc)
     try:
         if scheduler:
             _run_dask(fn, tasks, on_result, workers, scheduler, dask_processes, bar)
@@ -88,17 +105,13 @@ def _run_pool(fn, tasks, on_result, workers, bar):
 
 def _run_dask(fn, tasks, on_result, workers, scheduler, processes, bar):
     try:
-        from distributed import Client, LocalCluster, as_completed
+        from distributed import Client, as_completed
     except ImportError:
         raise GearRattleError("--scheduler needs dask and distributed: pip install 'gearrattle[sweep]'") from None
     cluster = None
     try:
         if scheduler == "local":
-            # Threads of one process share mpmath's global precision (workdps saves and
-            # restores it), so concurrent threads would corrupt each other's digits: more
-            # than one worker means processes.
-            n = max(int(workers), 1) if processes else 1
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=None)
+            cluster, _ = local_cluster(workers, processes)
             client = Client(cluster)
         else:
             try:
