@@ -950,6 +950,16 @@ def merge(chunks, beta) -> tuple[list[dict], list[np.ndarray]]:
     return glob, maps
 
 
+def reached(glob: list[dict], label):
+    """The merged attractors some start reached, and the labels renumbered to them (−1,
+    undecided, stays): an attractor a chunk refined that no start was labelled with is
+    dropped."""
+    used = [i for i in range(len(glob)) if np.any(label == i)]
+    remap = np.full(len(glob) + 1, -1, dtype=np.int64)
+    remap[used] = np.arange(len(used))
+    return [glob[i] for i in used], remap[label]
+
+
 def names(glob: list[dict]) -> list[str]:
     """Labels: the type, with "/2", "/3" … for further attractors of one type."""
     seen: dict = {}
@@ -1079,11 +1089,7 @@ def basins(params: Params, grid, y_range, v_range, *, t0=0.0, r=1.0, store=None,
         i = int(key.split("-")[1])
         j = min(i + rows, ny)
         label[i:j] = mp[code[i:j]]
-    used = [i for i in range(len(glob)) if np.any(label == i)]  # attractors no start reached: dropped
-    remap = np.full(len(glob) + 1, -1, dtype=np.int64)
-    remap[used] = np.arange(len(used))
-    label = remap[label]
-    glob = [glob[i] for i in used]
+    glob, label = reached(glob, label)
     nm = names(glob)
     st.write("labels", {"y": slice(0, ny)}, {"label": (("y", "v"), label.astype(np.int16))})
     st.set_attrs(attractors=[{"label": n, **{k: a[k] for k in ("type", "m", "points", "stable", "lyapunov")}}

@@ -335,7 +335,7 @@ def census(p: Params, *, starts: int = STARTS, seed: int = 0, periods: int | Non
     import numpy as np
 
     from . import executor
-    from .census import merge, names, random_starts
+    from .census import merge, names, random_starts, reached
     from .params import whole
     starts = whole("starts", starts, 1, 100_000)
     m_max = whole("census m_max", m_max, 1, 200)
@@ -355,12 +355,7 @@ def census(p: Params, *, starts: int = STARTS, seed: int = 0, periods: int | Non
                        scheduler=scheduler, progress=progress, desc="design: census")
     keys = [k for k, _ in tasks]
     glob, maps = merge([got[k]["attractors"] for k in keys], p.beta)
-    label = np.concatenate([mp[got[k]["code"]] for k, mp in zip(keys, maps)])
-    used = [i for i in range(len(glob)) if np.any(label == i)]
-    remap = np.full(len(glob) + 1, -1, dtype=np.int64)
-    remap[used] = np.arange(len(used))
-    label = remap[label]
-    glob = [glob[i] for i in used]
+    glob, label = reached(glob, np.concatenate([mp[got[k]["code"]] for k, mp in zip(keys, maps)]))
     how = np.concatenate([got[k]["how"] for k in keys])
     ran = np.concatenate([got[k]["periods"] for k in keys])
     final = np.concatenate([got[k]["final"] for k in keys])
