@@ -366,6 +366,40 @@ def _krawczyk(sh: BallShooting, x_mid, prec: int, digits: int) -> tuple[Part, li
 _SIDE = {"freeplay": 0, "contact_plus": 1, "contact_minus": -1}
 
 
+def _inside(Y, side, beta):
+    """y (a ball) strictly inside the regime ``side`` (0 freeplay, ±1 contact at ±β)."""
+    return (Y < beta and Y > -beta) if side == 0 else side * Y > beta
+
+
+def _outside(Y, side, beta):
+    return (Y > beta or Y < -beta) if side == 0 else side * Y < beta
+
+
+def _piece_decided(Y, V, first, last, side, beta, w_in, w_out):
+    """A piece with enclosures Y, V of (y, y') is proven in its regime: inside it, or — for
+    the piece at the leg's start (``first``) / end (``last``), which touches the wall
+    w_in·β / w_out·β — leaving / arriving at that wall by the sign of y' (claim 2). A wall
+    of None (the leg starts / ends inside its regime: the strobe) gives no such piece."""
+    if _inside(Y, side, beta):
+        return True
+    first, last = first and w_in is not None, last and w_out is not None
+    if side == 0:
+        if first and last:
+            return w_out == -w_in and -w_in * V > 0
+        if first:
+            return -w_in * V > 0 and w_in * Y > -beta
+        if last:
+            return w_out * V > 0 and w_out * Y > -beta
+        return False
+    if first and last:
+        return False
+    if first:
+        return side * V > 0
+    if last:
+        return side * V < 0
+    return False
+
+
 def _leg_pieces(sh, C, i, x, beta, touch=None):
     """Decide leg i over the root box: (ok, verdict dict). ``touch`` = (T, wall): the leg
     touches y = wall·β exactly once, at a time τ* ∈ T (a ball, from entry) where y' = 0
@@ -383,29 +417,13 @@ def _leg_pieces(sh, C, i, x, beta, touch=None):
         return sh._state(C, leg, t0, tau, y0, v0)
 
     def inside(Y):
-        return (Y < beta and Y > -beta) if side == 0 else side * Y > beta
+        return _inside(Y, side, beta)
 
     def outside(Y):
-        return (Y > beta or Y < -beta) if side == 0 else side * Y < beta
+        return _outside(Y, side, beta)
 
     def decided(Y, V, first, last):
-        if inside(Y):
-            return True
-        if side == 0:
-            if first and last:
-                return w2 == -w and -w * V > 0
-            if first:
-                return -w * V > 0 and w * Y > -beta
-            if last:
-                return w2 * V > 0 and w2 * Y > -beta
-            return False
-        if first and last:
-            return False
-        if first:
-            return side * V > 0
-        if last:
-            return side * V < 0
-        return False
+        return _piece_decided(Y, V, first, last, side, beta, w, w2)
 
     segs = [(arb(0), s, True, True)]
     pieces, lo, hi = 0, None, None
@@ -1187,30 +1205,13 @@ def _box_leg(sh, C, leg, t0, s, y0, v0, beta, w_in, w_out, name):
         return sh._state(C, leg, t0, tau, y0, v0)
 
     def inside(Y):
-        return (Y < beta and Y > -beta) if side == 0 else side * Y > beta
+        return _inside(Y, side, beta)
 
     def outside(Y):
-        return (Y > beta or Y < -beta) if side == 0 else side * Y < beta
+        return _outside(Y, side, beta)
 
     def decided(Y, V, first, last):
-        if inside(Y):
-            return True
-        first, last = first and w_in is not None, last and w_out is not None
-        if side == 0:
-            if first and last:
-                return w_out == -w_in and -w_in * V > 0
-            if first:
-                return -w_in * V > 0 and w_in * Y > -beta
-            if last:
-                return w_out * V > 0 and w_out * Y > -beta
-            return False
-        if first and last:
-            return False
-        if first:
-            return side * V > 0
-        if last:
-            return side * V < 0
-        return False
+        return _piece_decided(Y, V, first, last, side, beta, w_in, w_out)
 
     stack = [(Fraction(k, 8), Fraction(k + 1, 8), 0) for k in range(7, -1, -1)]
     pieces = 0
