@@ -93,7 +93,7 @@ def bad_values(cmd, opt):
     vals = list(NOT_A_NUMBER)
     if (cmd, opt) not in SIGNED:
         vals += NEGATIVE
-    if not (cmd in ("simulate", "basins") and opt == "--kappa"):  # --kappa inf: the impacting model
+    if not (opt == "--kappa" and cmd != "compare"):  # --kappa inf: the impacting model (compare needs a κ)
         vals += NOT_FINITE
     return vals
 

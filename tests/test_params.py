@@ -31,3 +31,55 @@ def test_physical_conversion():
     assert nd["eps"] == pytest.approx(5e-4)  # eq. (3) with ζ = π/2, ε_X = e_X/r
     assert nd["beta"] == pytest.approx(6e-4)  # β = j/(2r)
     assert nd["drive_torque"] == pytest.approx(4 * math.pi * 0.01 * 50)  # eq. (9)
+
+
+def test_kappa_inf_is_the_impacting_model_and_r_is_a_parameter():
+    """Params(kappa=inf) is the impacting model (κ → ∞, stored as None); r is part of Params,
+    in (0, 1], and ≠ 1 only in the impacting model — one rule (params.restitution)."""
+    from gearrattle.params import restitution
+    assert Params(5e-5, 1e-4, 6e-4, math.inf) == Params(5e-5, 1e-4, 6e-4, None)
+    assert Params(5e-5, 1e-4, 6e-4, math.inf).model == "impact"
+    p = Params(5e-5, 1e-4, 6e-4, math.inf, r=0.8)
+    assert p.r == 0.8 and p.kappa is None and p.as_dict()["r"] == 0.8
+    assert "r" not in Params(5e-5, 1e-4, 6e-4).as_dict()  # r = 1, the paper's model: as before
+    for bad in (0, -0.5, 1.5, float("nan"), "x"):
+        with pytest.raises(GearRattleError, match="r must be a restitution coefficient in"):
+            Params(5e-5, 1e-4, 6e-4, r=bad)
+    with pytest.raises(GearRattleError, match="impacting model only"):
+        Params(5e-5, 1e-4, 6e-4, 1e8, r=0.9)
+    assert Params(5e-5, 1e-4, 6e-4, 1e8, r=1).r == 1.0
+    with pytest.raises(GearRattleError, match="impacting model only"):
+        restitution(0.9, 1e8)
+    assert restitution(0.9, math.inf) == 0.9
+
+
+def test_functions_taking_r_default_to_params_r():
+    """engine.solve / orbits(): r defaults to params.r, an explicit r still wins."""
+    from gearrattle import engine
+    from gearrattle.orbits import orbits
+    p = Params(5e-5, 1e-4, 6e-4, None, r=0.95)
+    found = orbits(p, 1, family="P10")
+    assert found and all(o.r == 0.95 for o in found)
+    o = found[0]
+    eo = engine.solve(o.orbit.events(), 1, p)
+    assert eo.shooting.r == 0.95
+    assert engine.solve(o.orbit.events(), 1, p, r=0.95).shooting.r == 0.95
+
+
+@pytest.mark.parametrize("argv", [["silent"], ["orbits", "--m-max", "1"],
+                                  ["locate", "--m", "2", "--event", "fold", "--delta", "5e-5", "--beta", "6e-4"]])
+def test_kappa_inf_on_the_command_line_is_the_impacting_model(argv, capsys):
+    """--kappa inf is accepted wherever --kappa is, and means what omitting it means."""
+    from gearrattle.cli import main
+    assert main(argv) == 0
+    plain = capsys.readouterr().out
+    assert main(argv + ["--kappa", "inf"]) == 0
+    assert capsys.readouterr().out == plain
+
+
+def test_r_with_a_finite_kappa_is_refused_on_the_command_line(capsys):
+    from gearrattle.cli import main
+    for argv in (["orbits", "--kappa", "1e8", "--r", "0.9"], ["locate", "--kappa", "1e8", "--r", "0.9",
+                                                               "--delta", "5e-5", "--beta", "6e-4"]):
+        assert main(argv) == 2
+        assert "--r (restitution) applies to the impacting model only" in capsys.readouterr().err

@@ -25,7 +25,8 @@ import textwrap
 from .cli_args import Parser as _Parser
 from .cli_args import number as _number
 from .cli_args import whole as _whole
-from .cli_args import HUGE, certify_options, executor_options, model_options, restitution_option
+from .cli_args import (HUGE, certify_options, executor_options, kappa_number, model_options, model_params,
+                       restitution_option)
 from .params import FIG17  # the paper's Fig. 17 parameters: the defaults
 
 
@@ -110,13 +111,8 @@ def cmd_silent(a):
 
 def cmd_orbits(a):
     from .orbits import orbits, silent
-    from .params import Params
-    p = Params(a.delta, a.eps, a.beta, a.kappa)
-    if a.r is not None and p.kappa is not None:
-        from .errors import GearRattleError
-        raise GearRattleError(f"--r (restitution) applies to the impacting model only (omit --kappa); the PWL "
-                              f"contact model (κ = {p.kappa:g}) has none")
-    r = 1.0 if a.r is None else a.r
+    p = model_params(a)
+    r = p.r
     if not a.json:
         _warn(p)  # with --json they are the envelope's "warnings"
     # Exact by default: every listed orbit is an exact root (it is solved for the check
@@ -181,8 +177,9 @@ def _print_refused(refused):
 
 def cmd_locate(a):
     from .loci import locate
+    from .cli_args import check_restitution_option
     r = locate(a.family, a.m, a.phase, a.event, delta=a.delta, eps=a.eps, beta=a.beta, kappa=a.kappa,
-               digits=a.digits, r=1.0 if a.r is None else a.r)
+               digits=a.digits, r=check_restitution_option(a.r, a.kappa))
     js = _locate_json(r, a.kappa)
     cert = None
     if a.certify:  # ball-arithmetic proof of the point (certify.py): the parameter enclosed, the orbit there
@@ -361,6 +358,10 @@ def cmd_compare(a):
     """PWL and impacting orbits side by side: the equivalence claims (104)-(108), section 7.2."""
     from .orbits import orbits
     from .params import Params
+    if a.kappa is None:
+        from .errors import GearRattleError
+        raise GearRattleError("--kappa must be a finite contact stiffness here (not inf): compare sets the PWL "
+                              "model at that κ against the impacting model")
     pw = Params(a.delta, a.eps, a.beta, a.kappa)
     im = Params(a.delta, a.eps, a.beta, None)
     if not a.json:
@@ -524,7 +525,8 @@ def build_parser():
                    help="fold, graze, pd or plus1 (default fold)")
     for name in ("delta", "eps", "beta"):
         p.add_argument(f"--{name}", type=_param(f"--{name}"), default=None)
-    p.add_argument("--kappa", type=_param("--kappa"), default=None, help="contact stiffness: PWL model")
+    p.add_argument("--kappa", type=kappa_number("--kappa"), default=None,
+                   help="contact stiffness: PWL model; inf or omitted: the impacting model")
     restitution_option(p, "; fold, graze, pd: solved on the engine's augmented system from the r = 1 line's seed")
     p.add_argument("--digits", type=_whole("--digits", 15, 500), default=30)
     certify_options(p, "the point", "an enclosure of the parameter (Krawczyk on the augmented system) and the orbit there")
@@ -539,7 +541,8 @@ def build_parser():
     p.add_argument("--family", type=_family, default=DEFAULT_FAMILY)
     p.add_argument("--m", type=_whole("--m", 1, 64), default=1)
     p.add_argument("--beta", type=_param("--beta"), default=FIG17["beta"])
-    p.add_argument("--kappa", type=_param("--kappa"), default=None)
+    p.add_argument("--kappa", type=kappa_number("--kappa"), default=None,
+                   help="contact stiffness: PWL model; inf or omitted: the impacting model")
     p.add_argument("--exact", action="store_true",
                    help="also solve the exact conditions along each line (verified points only)")
     p.add_argument("--codim2", action="store_true",

@@ -133,15 +133,47 @@ def model_options(p, *, kappa_default=None, need_beta=True, defaults=None):
     if need_beta:
         p.add_argument("--beta", type=number("--beta", hi=HUGE), default=d["beta"],
                        help=f"half-backlash β > 0 (default {_sci(d['beta'])})")
-    p.add_argument("--kappa", type=number("--kappa", hi=HUGE), default=kappa_default,
-                   help=(f"contact stiffness κ > δ²/8 of the PWL model (default {_sci(kappa_default)})" if kappa_default
-                         else "contact stiffness κ > δ²/8: the PWL model; omit for the impacting model"))
+    p.add_argument("--kappa", type=kappa_number("--kappa"), default=kappa_default,
+                   help=(f"contact stiffness κ > δ²/8 of the PWL model, or inf for the impacting model (default "
+                         f"{_sci(kappa_default)})" if kappa_default
+                         else "contact stiffness κ > δ²/8: the PWL model; inf or omitted: the impacting model"))
+
+
+def kappa_number(name="--kappa"):
+    """Parser of --kappa: a stiffness (the PWL model) or the literal ``inf``, read as None —
+    the impacting model, as :class:`gearrattle.params.Params` represents κ → ∞."""
+    parse = number(name, hi=HUGE, inf_ok=True)
+
+    def kappa(text):
+        x = parse(text)
+        return None if x == math.inf else x
+    return kappa
 
 
 def restitution_option(p, more: str = ""):
     """--r: the restitution of the impact law y' ↦ −r·y' (eq. 50 generalised)."""
     p.add_argument("--r", type=number("--r", 0, hi=1), default=None,
                    help="restitution r in (0, 1] (eq. 50; impacting model only, not with --kappa; default 1)" + more)
+
+
+def check_restitution_option(r, kappa):
+    """GearRattleError for an --r given with a finite --kappa (even --r 1: it would be ignored);
+    the range and the model rule themselves are :func:`gearrattle.params.restitution`'s."""
+    from .errors import GearRattleError
+    from .params import impacting_kappa, restitution
+    if r is not None and impacting_kappa(kappa) is not None:
+        raise GearRattleError(f"--r (restitution) applies to the impacting model only (--kappa inf, or omit "
+                              f"--kappa); the PWL contact model (κ = {fmt(float(kappa))}) has none")
+    return 1.0 if r is None else restitution(r, kappa)
+
+
+def model_params(a, *, beta=None):
+    """The :class:`~gearrattle.params.Params` of a command's --delta, --eps, --beta, --kappa
+    (inf: the impacting model) and --r, by Params' one rule for r (see
+    :func:`check_restitution_option`); ``beta`` replaces --beta where a command has none."""
+    from .params import Params
+    r = check_restitution_option(getattr(a, "r", None), a.kappa)
+    return Params(a.delta, a.eps, a.beta if beta is None else beta, a.kappa, r)
 
 
 def strobe_start_options(p, *, required: bool):

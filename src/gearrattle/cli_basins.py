@@ -6,7 +6,6 @@ import argparse
 import math
 import sys
 
-from .errors import GearRattleError
 
 _DESCRIPTION = """\
 Basins of attraction of eq. (14) at phase t0: every start of an NY x NV grid over
@@ -78,15 +77,10 @@ def sweep_args(p):
 
 
 def params_of(a):
-    from .cli_args import executor_kw, fmt
-    from .params import Params
-    kappa = None if math.isinf(a.kappa) else a.kappa
-    p = Params(a.delta, a.eps, a.beta, kappa)
-    if a.r is not None and kappa is not None:
-        raise GearRattleError(f"--r (restitution) applies to the impacting model only (--kappa inf); the PWL "
-                              f"contact model (κ = {fmt(kappa)}) has none")
+    from .cli_args import executor_kw, model_params
+    p = model_params(a)
     executor_kw(a)  # a bad --scheduler fails before any work
-    return p, 1.0 if a.r is None else a.r
+    return p, p.r
 
 
 def attractor_json(name, att):

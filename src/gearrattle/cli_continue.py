@@ -111,12 +111,9 @@ def run(a) -> int:
     from . import continuation as C
     from .cli import _envelope, _fmt_mult, _json_out, _progress
     from .cli_args import fmt
-    from .params import Params
+    from .cli_args import model_params
 
-    p = Params(a.delta, a.eps, a.beta, a.kappa)
-    if a.r is not None and p.kappa is not None:
-        raise GearRattleError(f"--r (restitution) applies to the impacting model only (omit --kappa); the PWL "
-                              f"contact model (κ = {fmt(p.kappa)}) has none")
+    p = model_params(a)
     if a.certify and a.param == "r":
         raise GearRattleError("--certify: certificates along r are not implemented (r is not a ball parameter of "
                               "certify.py); continue in eps, delta, beta or kappa")
@@ -125,7 +122,7 @@ def run(a) -> int:
     curve_opts = [a.curve is not None, a.param2 is not None, a.to2 is not None]
     if any(curve_opts) and not all(curve_opts):
         raise GearRattleError("--curve, --param2 and --to2 go together (a curve in two parameters needs all three)")
-    r = 1.0 if a.r is None else a.r
+    r = p.r
     C._check_param(a.param, p.model)
     if a.curve:
         C._check_param(a.param2, p.model)

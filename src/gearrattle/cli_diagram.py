@@ -104,20 +104,17 @@ def _figure_path(a, store):
 
 def run(a) -> int:
     from .cli import _envelope, _json_out
-    from .cli_args import executor_kw, fmt
+    from .cli_args import executor_kw
     from .diagram import run_sweep
-    from .params import Params
+    from .cli_args import model_params
 
-    p = Params(a.delta, a.eps, a.beta, a.kappa)
-    if a.r is not None and p.kappa is not None:
-        raise GearRattleError(f"--r (restitution) applies to the impacting model only (omit --kappa); the PWL "
-                              f"contact model (κ = {fmt(p.kappa)}) has none")
+    p = model_params(a)
     ex = executor_kw(a)  # a bad --scheduler fails before any work
     if a.out:
         _figure_path(a, "")
         from .cli_simulate import _check_destination
         _check_destination(a.out)
-    r = 1.0 if a.r is None else a.r
+    r = p.r
     res = run_sweep(p, a.param, a.lo, a.hi, a.steps, r=r, both_ways=a.both_ways, starts=_starts(a), t0=a.t0,
                     settle=a.settle, extend=a.extend, samples=a.samples, m_max=a.m_max, rtol=a.rtol,
                     families=a.families, digits=a.digits, max_steps=a.max_steps, store=a.store, chunk=a.chunk,

@@ -41,19 +41,15 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def run(a) -> int:
     from .cli import _envelope, _fmt_mult, _json_out
-    from .cli_args import fmt
     from .engine import refine
-    from .params import Params
+    from .cli_args import model_params
 
-    p = Params(a.delta, a.eps, a.beta, a.kappa)
-    if a.r is not None and p.kappa is not None:
-        raise GearRattleError(f"--r (restitution) applies to the impacting model only (omit --kappa); the PWL "
-                              f"contact model (κ = {fmt(p.kappa)}) has none")
+    p = model_params(a)
     y, v = a.state
     if p.kappa is None and abs(y) > p.beta:
         raise GearRattleError(f"--state Y must lie in [-β, β] = [{-p.beta:g}, {p.beta:g}] in the impacting model "
                               f"(got {y:g})")
-    r = 1.0 if a.r is None else a.r
+    r = p.r
     orb = refine(p, y, v, a.t0, a.period, r=r, digits=a.digits)
     cert = None
     if a.certify:  # ball-arithmetic proofs (certify.py)

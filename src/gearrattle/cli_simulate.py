@@ -130,15 +130,13 @@ def seed_state(text, delta, eps, beta, kappa):
 
 def _options_in_conflict(args, kappa):
     """GearRattleError for options that would be accepted and then ignored."""
-    from .cli_args import fmt
+    from .cli_args import check_restitution_option
     if args.seed_orbit:
         given = [f"--{n}" for n in ("y0", "v0", "t0") if getattr(args, n) is not None]
         if given:
             raise GearRattleError(f"--seed-orbit sets the start (t0, y0, y'0) itself: drop {', '.join(given)} "
                                   "or --seed-orbit")
-    if args.r is not None and kappa is not None:
-        raise GearRattleError(f"--r (restitution) applies to the impacting model only (--kappa inf); the PWL "
-                              f"contact model (κ = {fmt(kappa)}) has none")
+    check_restitution_option(args.r, kappa)
     if args.plot and not args.settle and (args.periods or 200.0) > _PLOT_PERIODS:
         raise GearRattleError(f"--plot draws the whole run: give --periods ≤ {_PLOT_PERIODS:g} with it "
                               "(or --settle, which draws the last chunk)")

@@ -65,7 +65,7 @@ import numpy as np
 
 from .admissibility import json_margin as _json_margin
 from .errors import GearRattleError
-from .params import Params
+from .params import Params, restitution
 
 __all__ = ["PARAMETERS", "sweep_values", "run_sweep", "find_branches", "default_settle", "periodicity",
            "branch_strobe", "label", "params_at", "KIND"]
@@ -335,7 +335,7 @@ def _order(direction, n):
     return list(range(n)) if direction == "up" else list(range(n - 1, -1, -1))
 
 
-def run_sweep(params: Params, param: str, lo: float, hi: float, steps: int, *, r: float = 1.0,
+def run_sweep(params: Params, param: str, lo: float, hi: float, steps: int, *, r: float | None = None,
               both_ways: bool = False, starts=((0.0, None),), t0: float = 0.0, settle: int | None = None,
               extend: int = 4, samples: int = 64, m_max: int | None = None, rtol: float = 1e-6,
               families: int = 1, digits: int = 20, max_steps: int = 80, store: str | None = None,
@@ -356,6 +356,7 @@ def run_sweep(params: Params, param: str, lo: float, hi: float, steps: int, *, r
     from .store import SweepStore
 
     values = sweep_values(lo, hi, steps, param)
+    r = params.r if r is None else restitution(r, params.kappa)  # Params' one rule for r
     base = {"delta": params.delta, "eps": params.eps, "beta": params.beta, "kappa": params.kappa, "r": float(r)}
     if param == "kappa" and params.kappa is None:
         raise GearRattleError("--param kappa sweeps the contact stiffness of the PWL model: give --kappa K (the "
@@ -363,8 +364,6 @@ def run_sweep(params: Params, param: str, lo: float, hi: float, steps: int, *, r
     if param == "r" and params.kappa is not None:
         raise GearRattleError("--param r sweeps the restitution of the impacting model: omit --kappa (the PWL "
                               "model has none)")
-    if params.kappa is not None and r != 1:
-        raise GearRattleError("--r (restitution) applies to the impacting model only (omit --kappa)")
     n = len(values)
     K = int(samples)
     if K < 2:

@@ -43,7 +43,7 @@ from .errors import GearRattleError
 from .generated import model_math as _flow_fp
 from .generated import model_mpmath as _flow_mp
 from .itinerary import Event, OrbitType, events_from_simulation
-from .params import Params, whole
+from .params import Params, restitution, whole
 
 _CONTACT = {1: "contact_plus", -1: "contact_minus"}
 _SALTATION = {1: "impact_saltation_plus_r", -1: "impact_saltation_minus_r"}
@@ -82,7 +82,9 @@ class Shooting:
     flows at the current precision).
     """
 
-    def __init__(self, walls, period: int, params: Params, r: float = 1.0):
+    def __init__(self, walls, period: int, params: Params, r: float | None = None):
+        if r is None:
+            r = params.r  # an explicit r is the caller's (continuation steps it as an mpf, past 1 for differences)
         self.walls, self.period, self.params, self.r = tuple(walls), period, params, r
         self.impacting = params.kappa is None
         legs = []
@@ -299,16 +301,9 @@ class ExactOrbit:
 # -- solving --------------------------------------------------------------------------------
 
 def _restitution(r, params: Params) -> float:
-    try:
-        rf = float(r)
-    except (TypeError, ValueError):
-        rf = math.nan
-    if not 0 < rf <= 1:
-        raise GearRattleError(f"r must be a restitution coefficient in (0, 1] (got {r!r})")
-    if params.kappa is not None and rf != 1:
-        raise GearRattleError(f"r (restitution) belongs to the impacting model; the PWL contact model "
-                              f"(kappa = {params.kappa:g}) has none (got r = {r!r})")
-    return rf
+    """``r`` checked against ``params`` by the one rule (:func:`gearrattle.params.restitution`);
+    None: the parameters' own ``params.r``."""
+    return params.r if r is None else restitution(r, params.kappa)
 
 
 def _root(sh: Shooting, x0: list, digits: int) -> list:
@@ -340,7 +335,7 @@ def _root(sh: Shooting, x0: list, digits: int) -> list:
     return x
 
 
-def solve(events, period: int, params: Params, *, r: float = 1.0, digits: int = 30, t0: float = 0.0) -> ExactOrbit:
+def solve(events, period: int, params: Params, *, r: float | None = None, digits: int = 30, t0: float = 0.0) -> ExactOrbit:
     """The exact orbit whose events are near ``events`` (:class:`Event`s, any order): one
     event per impact (impacting model, ``params.kappa`` None) or contact (PWL) in one
     period ``period``. Raises :class:`NoOrbit` when there is no root near them, or when the
@@ -375,12 +370,13 @@ def solve(events, period: int, params: Params, *, r: float = 1.0, digits: int = 
     return ExactOrbit(otype, sh, x, tuple(lam), max(abs(z) for z in lam) < 1, adm, digits, t0)
 
 
-def refine_events(params: Params, events, t_lo: float, period: int, *, r: float = 1.0,
+def refine_events(params: Params, events, t_lo: float, period: int, *, r: float | None = None,
                   digits: int = 30) -> ExactOrbit:
     """The exact orbit seeded by a simulated trajectory's events in [t_lo, t_lo + period)
     (:attr:`gearrattle.simulation.Trajectory.events`). Times are shifted by a whole number
     of forcing periods (the flow is 1-periodic in t) so that the strobe origin lies in [0, 1)."""
     period = whole("period", period, 1, 10_000)
+    r = _restitution(r, params)
     seed = events_from_simulation(events, t_lo, period, r)
     if not seed:
         raise NoOrbit(f"no impact or contact in the {period} period(s) from t = {t_lo:g}: a rattling orbit "
@@ -390,7 +386,7 @@ def refine_events(params: Params, events, t_lo: float, period: int, *, r: float 
     return solve(seed, period, params, r=r, digits=digits, t0=t_lo - shift)
 
 
-def refine(params: Params, y: float, v: float, t0: float = 0.0, period: int = 1, *, r: float = 1.0,
+def refine(params: Params, y: float, v: float, t0: float = 0.0, period: int = 1, *, r: float | None = None,
            digits: int = 30) -> ExactOrbit:
     """The exact orbit of period ``period`` through (or near) the strobe state (y, y') at
     ``t0``: simulate ``period`` periods from it, take their events as the seed, solve."""

@@ -52,7 +52,7 @@ from .admissibility import check_itinerary
 from .admissibility import json_margin as _json_margin
 from .lines import EVENTS, asymptotic_condition, solve_free
 from .orbits import NoOrbit, multipliers, solve_exact
-from .params import Params, positive, whole
+from .params import Params, impacting_kappa, positive, restitution, whole
 
 
 def _orbit_seed(fam, m, phase, event, p: Params):
@@ -550,6 +550,7 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
     digits = whole("digits", digits, 15, 500)
     if path not in ("generic", "family"):
         raise GearRattleError(f"path must be 'generic' or 'family' (got {path!r})")
+    kappa = impacting_kappa(kappa)  # κ = inf: the impacting model
     r = _check_r(r, kappa)
     if r != 1 and (path == "family" or event == "plus1"):
         raise GearRattleError(f"--r: restitution r = {r:g} needs the generic path (fold, graze, pd); the family "
@@ -709,16 +710,8 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
 
 
 def _check_r(r, kappa) -> float:
-    try:
-        rf = float(r)
-    except (TypeError, ValueError):
-        rf = math.nan
-    if not 0 < rf <= 1:
-        raise GearRattleError(f"--r must be a restitution in (0, 1] (got {r!r})")
-    if kappa is not None and rf != 1:
-        raise GearRattleError(f"--r (restitution) applies to the impacting model only (omit --kappa); the PWL "
-                              f"contact model (κ = {kappa:g}) has none")
-    return rf
+    """The restitution by Params' one rule (:func:`gearrattle.params.restitution`)."""
+    return restitution(r, kappa)
 
 
 def _generic_pwl_fold(fam, m, phase, given, free, kappa, digits, seed, out) -> bool:

@@ -238,10 +238,11 @@ def multipliers(fam, x: dict, m: int, params: Params, exact=False):
 # -- the user-facing call ---------------------------------------------------------------
 
 def orbits(params: Params, m_max: int = 4, exact: bool = False, digits: int = 30,
-           family: str | None = None, progress=None, refused: list | None = None, r: float = 1.0) -> list[Orbit]:
+           family: str | None = None, progress=None, refused: list | None = None,
+           r: float | None = None) -> list[Orbit]:
     """Every orbit of every family (m ≤ m_max, each phase) that exists here.
 
-    ``r``: restitution (eq. 50; impacting model only). The family expansions are those of
+    ``r``: restitution (eq. 50; impacting model only; None: ``params.r``). The family expansions are those of
     r = 1; they seed the engine at r directly, and where that fails the r = 1 orbit is
     continued in r down to ``r`` (:func:`gearrattle.continuation.continue_orbit`); each
     orbit's ``seeded_by`` says which.
@@ -253,6 +254,7 @@ def orbits(params: Params, m_max: int = 4, exact: bool = False, digits: int = 30
     m_max = whole("m_max", m_max, 1, 64)
     digits = whole("digits", digits, 15, 1000)
     r = engine._restitution(r, params)
+    params = params.at_restitution(r)
     out = []
     if family is not None:
         family = families.get(family, params.model).family  # any accepted spelling; raises with the list
@@ -272,7 +274,7 @@ def orbits(params: Params, m_max: int = 4, exact: bool = False, digits: int = 30
     return out
 
 
-def solve(fam, m: int, params: Params, seed: dict, digits: int = 30, r: float = 1.0):
+def solve(fam, m: int, params: Params, seed: dict, digits: int = 30, r: float | None = None):
     """The verified exact orbit near ``seed`` (the family's unknowns), by the engine:
     (unknowns as mpf, :class:`~gearrattle.engine.ExactOrbit`). Raises
     :class:`gearrattle.engine.NoOrbit` (no root, or a root the exact check refuses)."""
@@ -308,7 +310,7 @@ def _by_restitution(fam, m, params, seed, digits, r):
     except engine.NoOrbit as exc:
         first = exc
     from . import continuation
-    ex1, eo1 = solve(fam, m, params, seed, digits)  # NoOrbit: none at r = 1 to continue from
+    ex1, eo1 = solve(fam, m, params, seed, digits, r=1.0)  # NoOrbit: none at r = 1 to continue from
     try:
         br = continuation.continue_orbit(eo1, "r", r, digits=digits)
     except GearRattleError:
@@ -321,10 +323,11 @@ def _by_restitution(fam, m, params, seed, digits, r):
 
 
 def one_orbit(fam, m, phase, params, exact=False, digits=30, refused: list | None = None,
-              r: float = 1.0) -> Orbit | None:
+              r: float | None = None) -> Orbit | None:
     """The verified orbit of one type and phase, or None. A root of the gluing equations
     that fails the exact itinerary check is not an orbit: it is appended to ``refused``
     (type, phase, model, reason, message) when a list is given."""
+    r = engine._restitution(r, params)
     has_exp = fam.has_expansion(phase, m)
     try:
         if has_exp:

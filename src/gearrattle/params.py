@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 from .errors import GearRattleError
 
@@ -34,25 +34,70 @@ def whole(name: str, value, lo: int = 1, hi: int = 64) -> int:
     return n
 
 
+def impacting_kappa(kappa):
+    """κ as the model is represented: None (the impacting model, κ → ∞) for None or +inf,
+    else κ itself (the PWL model). The one place that reads ``kappa = inf``."""
+    if kappa is None:
+        return None
+    try:
+        if float(kappa) == math.inf:
+            return None
+    except (TypeError, ValueError):
+        pass  # not a number: the validator names it
+    return kappa
+
+
+def restitution(r, kappa) -> float:
+    """The restitution r of the impact law y' ↦ −r·y' (eq. 50 generalised) as a float, or
+    GearRattleError: r ∈ (0, 1], and r ≠ 1 only in the impacting model (κ None or inf) — the
+    PWL contact model has no restitution. The one rule, used by :class:`Params` and by every
+    entry point that takes ``r`` besides its parameters."""
+    try:
+        rf = float(r)
+    except (TypeError, ValueError):
+        rf = math.nan
+    if not 0 < rf <= 1:
+        raise GearRattleError(f"r must be a restitution coefficient in (0, 1], got {r!r}")
+    kappa = impacting_kappa(kappa)
+    if kappa is not None and rf != 1:
+        try:
+            k = f"{float(kappa):g}"
+        except (TypeError, ValueError):
+            k = repr(kappa)
+        raise GearRattleError(f"r (restitution) belongs to the impacting model only (kappa None or inf); the "
+                              f"PWL contact model (kappa = {k}) has none, got r = {r!r}")
+    return rf
+
+
 @dataclass(frozen=True)
 class Params:
-    """(δ, ε, β, κ) of eq. (14); κ = None is the impacting model (κ → ∞, restitution 1)."""
+    """(δ, ε, β, κ, r) of eq. (14). κ = None or ``math.inf`` is the impacting model (κ → ∞;
+    stored as None), with restitution ``r`` ∈ (0, 1] (eq. 50 has r = 1); a finite κ > δ²/8 is
+    the PWL contact model, which has no restitution (r must be 1)."""
 
     delta: float
     eps: float
     beta: float
     kappa: float | None = None
+    r: float = 1.0
 
     def __post_init__(self):
         object.__setattr__(self, "delta", positive("delta", self.delta))
         object.__setattr__(self, "eps", positive("eps", self.eps))
         object.__setattr__(self, "beta", positive("beta", self.beta))
-        object.__setattr__(self, "kappa", positive("kappa", self.kappa, allow_none=True))
+        object.__setattr__(self, "kappa", positive("kappa", impacting_kappa(self.kappa), allow_none=True))
         if self.kappa is not None and 8 * self.kappa <= self.delta ** 2:
             # Overdamped contact: the contact flows of eq. (29) (frequency √(2κ − δ²/4)) are not
             # oscillatory, and every formula built on them turns complex.
             raise GearRattleError(f"kappa must exceed delta²/8 = {self.delta ** 2 / 8:g} (underdamped contact, "
                                   f"eq. 29), got {self.kappa!r}")
+        object.__setattr__(self, "r", restitution(self.r, self.kappa))
+
+    def at_restitution(self, r=None) -> "Params":
+        """These parameters with restitution ``r`` (None: unchanged), by the one rule."""
+        if r is None or float(r) == self.r:
+            return self
+        return replace(self, r=r)
 
     @property
     def model(self) -> str:
@@ -87,7 +132,11 @@ class Params:
         return out
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        """δ, ε, β, κ, and r where it is not 1 (the paper's elastic impacts)."""
+        d = asdict(self)
+        if d["r"] == 1:
+            del d["r"]
+        return d
 
 
 # -- the one validator of a run of eq. (14): simulate(), the kernel, the batch ------------
@@ -119,8 +168,9 @@ def _validate(delta, eps, beta, kappa, y0, v0, t0, periods, r):
     if not math.isfinite(ef) or ef < 0:
         raise GearRattleError(f"eps must be a finite number >= 0, got {eps!r}")
     _check_positive_finite("beta", beta)
+    kappa = impacting_kappa(kappa)
     if kappa is not None:
-        kf = _check_positive_finite("kappa", kappa, "(δ²/8, ∞) or None for the impacting model")
+        kf = _check_positive_finite("kappa", kappa, "(δ²/8, ∞), or None or inf for the impacting model")
         if 8 * kf <= float(delta) ** 2:
             raise GearRattleError(
                 f"kappa must exceed delta**2/8 = {float(delta)**2/8:g} (underdamped contact, "
@@ -140,15 +190,7 @@ def _validate(delta, eps, beta, kappa, y0, v0, t0, periods, r):
         raise GearRattleError(f"periods must be a number in (0, 1e7], got {periods!r}") from None
     if not math.isfinite(pf) or pf <= 0 or pf > PERIODS_MAX:
         raise GearRattleError(f"periods must be a number in (0, 1e7], got {periods!r}")
-    try:
-        rf = float(r)
-    except (TypeError, ValueError):
-        raise GearRattleError(f"r must be a restitution coefficient in (0, 1], got {r!r}") from None
-    if not (0 < rf <= 1):
-        raise GearRattleError(f"r must be a restitution coefficient in (0, 1], got {r!r}")
-    if kappa is not None and rf != 1:
-        raise GearRattleError(f"r (restitution) applies to the impacting model only (kappa=None); the "
-                              f"PWL contact model (kappa = {kappa!r}) has none, got r={r!r}")
+    restitution(r, kappa)
     if kappa is None and abs(float(y0)) > float(beta):
         raise GearRattleError(
             f"y0 must lie in [-beta, beta] = [{-float(beta):g}, {float(beta):g}] for the "
