@@ -96,3 +96,33 @@ def test_continue_and_locate_take_r():
     assert res.returncode == 0, res.stderr
     out = json.loads(res.stdout)
     assert out["params"]["r"] == 0.95
+
+
+def test_every_type_tried_at_r_says_why_it_is_absent():
+    """`orbits --r 0.95` (issue 16, item 5): every (type, phase) tried is either listed or
+    refused with a reason decided at r — none dropped silently — and the refusals are not
+    those of r = 1. P(m,1,0) at r: (65) generalised, v = 4πδm/(1 + r); P(2,1,0) needs
+    ε > 1.01293e-4 there (the arcsin argument 1.01293 at ε = 1e-4)."""
+    refused, refused1 = [], []
+    found = orbits(P17, 2, r=0.95, refused=refused)
+    orbits(P17, 2, refused=refused1)
+    tried = {(f.label(m), ph) for f in families.available() if f.model == "impact" for m in (1, 2)
+             for ph in f.phases}
+    listed = {(o.type, o.phase) for o in found} | {(x["type"], x["phase"]) for x in refused}
+    assert len(tried) == 8 and listed == tried and len(found) + len(refused) == len(tried)
+    assert {(o.type, o.phase) for o in found} == {("P(1,1,0)", "in"), ("P(1,1,0)", "out")}
+    assert all(x["r"] == 0.95 and x["message"] for x in refused) and refused != refused1
+    p2 = [x for x in refused if x["type"] == "P(2,1,0)"]
+    assert len(p2) == 2 and all("arcsin argument of (65)" in x["message"] and "is 1.01293" in x["message"]
+                                and "ε > 0.000101293" in x["message"] for x in p2)
+
+
+def test_the_eps_the_one_impact_orbit_needs_at_r_is_where_it_appears():
+    """The ε the refusal names is the existence boundary of the exact (engine-verified)
+    orbit: P(2,1,0) at r = 0.95 exists just above ε = 1.01293e-4 and not just below."""
+    above, below = Params(5e-5, 1.0135e-4, 6e-4, r=0.95), Params(5e-5, 1.0125e-4, 6e-4, r=0.95)
+    refused = []
+    found = [o for o in orbits(above, 2, family="P10") if o.m == 2]
+    assert {o.phase for o in found} == {"in", "out"} and all(o.verified and o.r == 0.95 for o in found)
+    assert not [o for o in orbits(below, 2, family="P10", refused=refused) if o.m == 2]
+    assert [x["phase"] for x in refused if x["type"] == "P(2,1,0)"] == ["in", "out"]

@@ -144,7 +144,7 @@ def cmd_orbits(a):
     print(f"silent solution: {'exists' if s['exists'] else 'does not exist'} (ε_max = {s['eps_max']:.6g})")
     if not found:
         print(f"no rattling orbits P(m,1,0) or P(m,1,1) with m ≤ {a.m_max} here")
-        _print_refused(refused)
+        _print_refused(refused, r)
         return 0
     n_stable = sum(o.stable for o in found)
     print(f"{len(found)} rattling orbits ({n_stable} stable): exact roots of the gluing equations "
@@ -163,13 +163,16 @@ def cmd_orbits(a):
             print(f"  {'':10s} at r = {r:g}: {o.seeded_by}")
         if id(o) in certs:
             print(f"  {'':10s} {certs[id(o)].line()}")
-    _print_refused(refused)
+    _print_refused(refused, r)
     return 0
 
 
-def _print_refused(refused):
-    """The roots the exact itinerary check refused: the conditions are only necessary (5.2)."""
-    if refused:
+def _print_refused(refused, r=1.0):
+    """The roots the exact itinerary check refused: the conditions are only necessary (5.2);
+    at r ≠ 1, every type tried that is not an orbit at r, with the reason found at r."""
+    if refused and r != 1:
+        print(f"{len(refused)} orbit type(s) tried not found at r = {r:g}, each with the reason found at r")
+    elif refused:
         print(f"{len(refused)} root(s) of the gluing equations refused: not orbits of their type")
         for r in refused:
             print(f"  {r['type']:10s} {r['phase'] + '-phase':10s} {r['message']}")

@@ -301,24 +301,71 @@ def from_engine(fam, eo, events) -> dict:
     return fam.from_events(per)
 
 
-def _by_restitution(fam, m, params, seed, digits, r):
-    """(unknowns, ExactOrbit, how) at restitution r < 1: the r = 1 seed solved at r
-    directly, else the r = 1 orbit continued in r from 1 to r (continuation.py)."""
+def single_impact_at_r(fam, m: int, phase: str, params: Params, r: float, digits: int = 30):
+    """The one-impact orbit (one impact on +β per ``m`` periods, the impacting P(m,1,0)) at
+    restitution ``r`` in closed form — eqs. (57)-(65) with the impact law y' ↦ −r·y':
+    (61) is unchanged, (60) − (58) gives the arriving speed v = 4πδm/(1 + r) (eq. 63 at
+    r = 1), and (60) then gives sin(2πφ + arctan(δ/2π)) = a with
+
+        a = √(δ² + 4π²)/ε · (4πmδe^(−δm)/(1 − e^(−δm)) + 4πδm/(1 + r) − 4π),
+
+    the argument of the arcsin of (65). Returns (unknowns, None) — φ from arcsin a
+    (in-phase) or π − arcsin a (out-of-phase), the speed leaving the wall r·v — or
+    (None, why) where |a| > 1: no such orbit at r, with the ε it would need. None where
+    the family is not a one-impact orbit on +β of the impacting model."""
+    if fam.model != "impact" or fam.walls != ("+",):
+        return None
+    with mpmath.workdps(digits + 10):
+        d, e, rr = mpmath.mpf(params.delta), mpmath.mpf(params.eps), mpmath.mpf(r)
+        two_pi = 2 * mpmath.pi
+        bracket = (2 * two_pi * m * d * mpmath.exp(-d * m) / (-mpmath.expm1(-d * m))
+                   + 2 * two_pi * d * m / (1 + rr) - 2 * two_pi)
+        norm = mpmath.sqrt(d * d + two_pi ** 2)
+        a = norm / e * bracket
+        if abs(a) > 1:
+            return None, (f"no such orbit at r = {r:g}: the arcsin argument of (65) generalised to restitution r, "
+                          f"√(δ²+4π²)/ε·(4πmδe^(−δm)/(1−e^(−δm)) + 4πδm/(1+r) − 4π), is {mpmath.nstr(a, 6)} "
+                          f"(|·| > 1); it would need ε > {mpmath.nstr(norm * abs(bracket), 6)}")
+        theta = mpmath.asin(a) if phase == "in" else mpmath.pi - mpmath.asin(a)
+        phi = (theta - mpmath.atan(d / two_pi)) / two_pi
+        v_in = 2 * two_pi * d * m / (1 + rr)
+        return {fam.unknown("time"): phi, fam.unknown("speed"): rr * v_in}, None
+
+
+def _by_restitution(fam, m, phase, params, seed, digits, r):
+    """(unknowns, ExactOrbit, how) at restitution r < 1: the closed form of the one-impact
+    orbit at r (:func:`single_impact_at_r`) solved at r, else the r = 1 seed solved at r
+    directly, else the r = 1 orbit continued in r from 1 to r (continuation.py). Raises
+    NoOrbit saying why there is none at r, every reason found at r."""
+    closed = single_impact_at_r(fam, m, phase, params, r, digits)
+    if closed is not None:
+        x, why = closed
+        if why is not None:
+            raise engine.NoOrbit(why, "no orbit at r")
+        ex, eo = solve(fam, m, params, x, digits, r=r)  # NoOrbit: refused at r, with the check's reason
+        return ex, eo, "(65) generalised to r, solved at r"
     try:
         ex, eo = solve(fam, m, params, seed, digits, r=r)
         return ex, eo, "the r = 1 expansion solved at r directly"
     except engine.NoOrbit as exc:
         first = exc
+    if first.admissibility is not None:
+        raise first  # a root at r that is not an orbit of its type: refused at r
     from . import continuation
-    ex1, eo1 = solve(fam, m, params, seed, digits, r=1.0)  # NoOrbit: none at r = 1 to continue from
+    try:
+        ex1, eo1 = solve(fam, m, params, seed, digits, r=1.0)
+    except engine.NoOrbit as exc:
+        raise engine.NoOrbit(f"at r = {r:g} the r = 1 seed finds {first}; and there is no orbit of this type at "
+                             f"r = 1 to continue from ({exc})", "no orbit at r") from None
     try:
         br = continuation.continue_orbit(eo1, "r", r, digits=digits)
-    except GearRattleError:
-        raise first from None
+    except GearRattleError as exc:
+        raise engine.NoOrbit(f"at r = {r:g} the r = 1 seed finds {first}; continuing the r = 1 orbit in r "
+                             f"fails: {exc}", "no orbit at r") from None
     v, eo = br.points[-1]
     if not br.end.startswith("reached the target"):
-        raise engine.NoOrbit(f"continued in r from 1, the orbit ends before r = {r:g}: {br.end}", "continuation ended",
-                             first.admissibility)
+        raise engine.NoOrbit(f"continued in r from 1, the orbit ends at r = {float(v):.6g}, before r = {r:g}: "
+                             f"{br.end}", "continuation ended", None)
     return from_engine(fam, eo, fam.events(ex1)), eo, f"continued in r from 1 ({len(br.points)} points)"
 
 
@@ -343,14 +390,23 @@ def one_orbit(fam, m, phase, params, exact=False, digits=30, refused: list | Non
         if r == 1:
             ex, eo = solve(fam, m, params, asym, digits if exact else 20)
         else:
-            ex, eo, how = _by_restitution(fam, m, params, asym, digits if exact else 20, r)
+            ex, eo, how = _by_restitution(fam, m, phase, params, asym, digits if exact else 20, r)
     except engine.NoOrbit as exc:
-        if exc.admissibility is not None and refused is not None:
-            refused.append({"type": fam.label(m), "phase": phase, "model": fam.model,
-                            "reason": exc.reason, "message": exc.admissibility.message})
+        if refused is not None and (exc.admissibility is not None or r != 1):
+            # At r = 1 the refused are the roots the exact check refuses; at r ≠ 1 every type
+            # tried says why it is not an orbit at r (the r = 1 list would say nothing of r).
+            entry = {"type": fam.label(m), "phase": phase, "model": fam.model, "reason": exc.reason,
+                     "message": exc.admissibility.message if exc.admissibility is not None else str(exc)}
+            if r != 1:
+                entry["r"] = r
+            refused.append(entry)
         return None
-    except GearRattleError:
-        return None  # a seed the engine cannot start from (events spanning a period): no orbit here
+    except GearRattleError as exc:
+        # A seed the engine cannot start from (events spanning a period): no orbit here.
+        if refused is not None and r != 1:
+            refused.append({"type": fam.label(m), "phase": phase, "model": fam.model, "reason": "no orbit at r",
+                            "message": f"no orbit at r = {r:g}: {exc}", "r": r})
+        return None
     if how is None and not _same_branch(fam, asym, ex):
         return None  # Newton wandered to another orbit type's root: not this branch
     # Without a generated expansion there is no asymptotic answer to report: say so.
