@@ -126,3 +126,37 @@ def test_the_eps_the_one_impact_orbit_needs_at_r_is_where_it_appears():
     assert {o.phase for o in found} == {"in", "out"} and all(o.verified and o.r == 0.95 for o in found)
     assert not [o for o in orbits(below, 2, family="P10", refused=refused) if o.m == 2]
     assert [x["phase"] for x in refused if x["type"] == "P(2,1,0)"] == ["in", "out"]
+
+
+def test_typed_parameters_are_read_as_decimals_everywhere():
+    """One reading of "5e-5" (issue 16, item 5): the exact solve, --digits and the certificate
+    read the decimal typed. `orbits --digits 50`: v = 2πδm of P(m,1,0) (eq. 63) prints the
+    decimal-exact 2π·5·10⁻⁵ (not 2π·float(5e-5) = 3.14159265358979338…e-4)."""
+    import mpmath
+    res = run("orbits", "--m-max", "2", "--family", "P10", "--digits", "50", "--json")
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout)
+    assert out["parameters_read_as"] == "decimal"
+    with mpmath.workdps(60):
+        for o in out["orbits"]:
+            want = mpmath.nstr(2 * mpmath.pi * mpmath.mpf("5e-5") * o["period"], 50)
+            assert mpmath.mpf(o["unknowns"]["v"]) == mpmath.mpf(want), (o["unknowns"]["v"], want)
+    text = run("orbits", "--m-max", "1", "--family", "P10", "--digits", "50").stdout
+    assert "v = 3.1415926535897932384626433832795028841971693993751e-4" in text
+    assert "read as the decimals typed" in text
+
+
+def test_locate_certificate_contains_the_printed_exact_value():
+    """`locate --m 2 --event fold --delta 5e-5 --beta 6e-4 --certify`: the certified ball of
+    ε contains the exact ε the command prints (checked here independently, in python-flint)."""
+    import flint
+    res = run("locate", "--m", "2", "--event", "fold", "--delta", "5e-5", "--beta", "6e-4", "--certify", "--json")
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout)
+    assert out["parameters_read_as"] == "decimal" and out["certificate"]["certified"]
+    par = out["certificate"]["parameter"]
+    mid, rad = par["value"].split(" ± ")
+    assert par["contains_printed"] is True
+    assert flint.arb(mid, rad).contains(flint.arb(out["exact"]))
+    text = run("locate", "--m", "2", "--event", "fold", "--delta", "5e-5", "--beta", "6e-4", "--certify").stdout
+    assert "the ball contains the printed exact value" in text and "OUTSIDE" not in text

@@ -991,7 +991,8 @@ def _bif_stability(sh, K, cond, digits) -> Part:
 
 
 def certify_point(shooting, x, free: str, value, condition, *, s=None, prec: int = DEFAULT_PREC,
-                  values: dict | None = None, convention: str = "decimal", digits: int | None = None) -> Certificate:
+                  values: dict | None = None, convention: str = "decimal", digits: int | None = None,
+                  printed: str | None = None) -> Certificate:
     """Prove a bifurcation point: the augmented system (gluing equations + ``condition`` — a
     :mod:`gearrattle.continuation` ``Multiplier``, ``Speed`` or ``Turning`` — with ``free``
     free, seeded at the orbit unknowns ``x``, the turning time ``s`` and ``value``) has a
@@ -1026,6 +1027,14 @@ def certify_point(shooting, x, free: str, value, condition, *, s=None, prec: int
             par = Part(True, f"{free} = {ball(P, digits)} at the {kind} (relative radius {_up(rel)})",
                        {"name": free, "kind": kind, "value": ball(P, digits), "bounds": _bounds(P),
                         "radius": _up(P.rad()), "relative_radius": _up(rel)})
+            if printed is not None:
+                # The exact value the command prints, read as the decimal it is: inside the
+                # printed ball (which contains P) or the output contradicts itself — say so.
+                mid, _, rad = ball(P, digits).partition(" ± ")
+                inside = bool(_flint().arb(mid, rad).contains(_flint().arb(printed)))
+                par.data["contains_printed"] = inside
+                par.message += ("; the ball contains the printed exact value" if inside else
+                                f"; the printed exact value {printed} lies OUTSIDE this ball")
             sh.point = P
             Kx = K[:sh.size]
             touch, zero = _touches(sh, condition, K)
@@ -1077,7 +1086,10 @@ def _condition_for(kind, sh, x, params, digits):
 def certify_located(r: dict, orbit_json: dict, *, kappa=None, restitution: float = 1.0, prec: int = DEFAULT_PREC,
                     digits: int | None = None) -> Certificate:
     """The certificate of a ``locate`` result ``r`` (its free parameter at r["exact"], the
-    given ones as typed: convention "decimal"), seeded by the orbit object's events."""
+    given ones as typed: convention "decimal", as the exact solve reads them —
+    :data:`gearrattle.params.PARAMETERS_READ_AS`), seeded by the orbit object's events.
+    The parameter's ball is printed to the digits of r["exact"] (``digits`` None), and
+    says whether it contains r["exact"] (``contains_printed``)."""
     from .engine import Shooting
     from .itinerary import Event
     from .params import Params
@@ -1093,7 +1105,8 @@ def certify_located(r: dict, orbit_json: dict, *, kappa=None, restitution: float
     with mpmath.workdps(dg + 10):
         value = mpmath.mpf(r["exact"])
         cond, s = _condition_for(kind, sh, x, p, dg)
-        return certify_point(sh, x, free, value, cond, s=s, prec=prec, digits=digits)
+        return certify_point(sh, x, free, value, cond, s=s, prec=prec, digits=dg if digits is None else digits,
+                             printed=r["exact"])
 
 
 def certify_event(ev_point, sys, param: str, *, prec: int = DEFAULT_PREC, digits: int | None = None) -> Certificate:

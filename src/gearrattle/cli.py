@@ -134,7 +134,9 @@ def cmd_orbits(a):
             if id(o) in certs:
                 js["certificate"] = certs[id(o)].as_json()
         head = p if r == 1 else {**p.as_dict(), "r": r}
-        _json_out(_envelope("orbits", head, warnings=p.regime_warnings(), silent=s, digits=solve, orbits=objs, refused=refused))
+        from .params import PARAMETERS_READ_AS
+        _json_out(_envelope("orbits", head, warnings=p.regime_warnings(), silent=s, digits=solve, orbits=objs,
+                            refused=refused, parameters_read_as=PARAMETERS_READ_AS))
         return 0
     from .schema import fmt
     model = "impacting model (κ → ∞; the default of orbits)" if p.kappa is None else f"PWL contact model, κ = {p.kappa:g}"
@@ -148,7 +150,8 @@ def cmd_orbits(a):
         return 0
     n_stable = sum(o.stable for o in found)
     print(f"{len(found)} rattling orbits ({n_stable} stable): exact roots of the gluing equations "
-          f"(solved to {solve} digits, {shown} shown), each verified by an itinerary check")
+          f"(solved to {solve} digits, {shown} shown; the parameters read as the decimals typed), each verified by an "
+          "itinerary check")
     for o in found:
         x = o.unknowns()
         asym = o.asymptotic(p)
@@ -198,7 +201,7 @@ def cmd_locate(a):
     given = ", ".join(f"{k} = {v:g}" for k, v in r["given"].items())
     if r.get("r", 1.0) != 1:
         given += f", restitution r = {r['r']:g} (the engine's augmented system, seeded by the r = 1 line)"
-    print(f"{r['event']} of {r['type']} {r['phase']}-phase at {given}:")
+    print(f"{r['event']} of {r['type']} {r['phase']}-phase at {given} (read as the decimals typed):")
     print(f"  {free} = {r['exact']}   (asymptotic line: {r['asymptotic']:.10g})")
     print("  orbit there: " + ", ".join(f"{k} = {v:.10g}" for k, v in r["orbit"].items()))
     print(f"  verified: {r['check']}")
@@ -236,8 +239,10 @@ def _locate_json(r, kappa):
     extra = {k: v for k, v in r.items() if k not in skip}
     extra.update({k: v for k, v in r["orbit"].items() if k not in fam.unknowns})  # e.g. t_hat
     head = p if r.get("r", 1.0) == 1 else {**p.as_dict(), "r": r["r"]}
+    from .params import PARAMETERS_READ_AS
     return _envelope("locate", head, warnings=p.regime_warnings(), **{**extra, "free": free, "value": r[free],
                                                                        "period": r["m"],
+                                                                       "parameters_read_as": PARAMETERS_READ_AS,
                                      "asymptotic": r.get("asymptotic"), "orbit": orb.as_json(p)})
 
 

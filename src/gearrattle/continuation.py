@@ -79,7 +79,7 @@ from .admissibility import Admissibility, check_legs
 from .engine import ExactOrbit, Shooting
 from .errors import GearRattleError
 from .itinerary import OrbitType
-from .params import Params
+from .params import Params, decimal_mpf
 
 #: Parameters an orbit can be continued in.
 PARAMETERS = ("eps", "delta", "beta", "kappa", "r")
@@ -133,7 +133,7 @@ class Setting:
             # (central differences step just past r = 1; a point there is refused in the driver)
             raise GearRattleError(f"r must be a restitution coefficient in (0, 1] (reached {float(v['r']):.6g})")
         params = Params(*(float(v[k]) if v[k] is not None else None for k in _PARAM_FIELDS))
-        conv = float if ctx is mpmath.fp else mpmath.mpf
+        conv = float if ctx is mpmath.fp else decimal_mpf  # a typed parameter as its decimal
         exact = tuple(None if v[k] is None else conv(v[k]) for k in _PARAM_FIELDS)
         return _Shooting(self.walls, self.period, params, conv(v["r"]), exact)
 

@@ -43,7 +43,7 @@ from .errors import GearRattleError
 from .generated import model_math as _flow_fp
 from .generated import model_mpmath as _flow_mp
 from .itinerary import Event, OrbitType, events_from_simulation
-from .params import Params, restitution, whole
+from .params import Params, decimal_mpf, restitution, whole
 
 _CONTACT = {1: "contact_plus", -1: "contact_minus"}
 _SALTATION = {1: "impact_saltation_plus_r", -1: "impact_saltation_minus_r"}
@@ -111,8 +111,13 @@ class Shooting:
 
     def _p(self, ctx):
         p = self.params
-        k = None if p.kappa is None else ctx.mpf(p.kappa)
-        return ctx.mpf(p.delta), ctx.mpf(p.eps), ctx.mpf(p.beta), k
+        # mpmath: the parameters as typed (decimal), as every exact computation reads them.
+        conv = ctx.mpf if ctx is mpmath.fp else decimal_mpf
+        k = None if p.kappa is None else conv(p.kappa)
+        return conv(p.delta), conv(p.eps), conv(p.beta), k
+
+    def _r(self, ctx):
+        return ctx.mpf(self.r) if ctx is mpmath.fp else decimal_mpf(self.r)
 
     @staticmethod
     def _flows(ctx):
@@ -196,7 +201,7 @@ class Shooting:
             if self.impacting:
                 _, v1 = self._state(ctx, leg, t0, s, y0, v0)
                 nxt = self.legs[(i + 1) % len(self.legs)]
-                M = _square(ctx, getattr(self._flows(ctx), _SALTATION[nxt.wall])(t0 + s, v1, d, e, ctx.mpf(self.r))) * M
+                M = _square(ctx, getattr(self._flows(ctx), _SALTATION[nxt.wall])(t0 + s, v1, d, e, self._r(ctx))) * M
         return M
 
     # -- seeds ----------------------------------------------------------------------------

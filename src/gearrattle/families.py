@@ -275,8 +275,8 @@ class Family:
         avail = {"delta": params.delta, "epsilon": params.eps, "beta": params.beta, "kappa": params.kappa}
         vals = [avail[a] for a in self.manifest["params"] if a != "m"]
         if flavour == "mp":
-            import mpmath
-            vals = [mpmath.mpf(x) for x in vals]
+            from .params import decimal_mpf  # the parameters as typed (decimal), at the working precision
+            vals = [decimal_mpf(x) for x in vals]
         return vals + [m]
 
 

@@ -52,7 +52,7 @@ from .admissibility import check_itinerary
 from .admissibility import json_margin as _json_margin
 from .lines import EVENTS, asymptotic_condition, solve_free
 from .orbits import NoOrbit, multipliers, solve_exact
-from .params import Params, impacting_kappa, positive, restitution, whole
+from .params import Params, decimal_mpf, impacting_kappa, positive, restitution, whole
 
 
 def _orbit_seed(fam, m, phase, event, p: Params):
@@ -147,9 +147,9 @@ def _plus1_fold(fam, m, phase, given, free, q0, kappa, digits):
     scale = max([q0, *given.values()])  # residuals are O(δ, β, ε): tolerances relative to it
 
     def pvec(q):
-        pv = {k: mpmath.mpf(v) for k, v in given.items()}
+        pv = {k: decimal_mpf(v) for k, v in given.items()}
         pv[free] = q
-        return [pv["delta"], pv["eps"], pv["beta"]] + [mpmath.mpf(k) for k in kap] + [m]
+        return [pv["delta"], pv["eps"], pv["beta"]] + [decimal_mpf(k) for k in kap] + [m]
 
     def orbit(w, D):
         x = [None] * n
@@ -303,11 +303,11 @@ def _pwl_fold(fam, m, phase, given, free, kappa, digits):
     label = f"{fam.label(m)} {phase}-phase"
     count = {"solves": 0}
     with mpmath.workdps(digits + 10):
-        kap = mpmath.mpf(kappa)
+        kap = decimal_mpf(kappa)
         tol = mpmath.mpf(10) ** -digits
 
         def pvec(q):
-            pv = {k: mpmath.mpf(v) for k, v in given.items()}
+            pv = {k: decimal_mpf(v) for k, v in given.items()}
             pv[free] = q
             return [pv["delta"], pv["eps"], pv["beta"], kap, m]
 
@@ -427,7 +427,8 @@ def generic_point(fam, m, event, given, free, q0, seed, *, kappa=None, r=1.0, di
     order = sorted(kept, key=lambda k: events[k].t)
     ordered = [events[k] for k in order]
     walls = tuple(1 if e.wall == "+" else -1 for e in ordered)
-    base = {k: (mpmath.mpf(v) if v is not None else None) for k, v in given.items()}
+    # The given parameters as typed: read as decimals at the working precision (continuation's Setting).
+    base = {k: (float(v) if v is not None else None) for k, v in given.items()}
     base = {"delta": None, "eps": None, "beta": None, **base, "kappa": kappa, "r": r}
     base[free] = q0
     setting = C.Setting(walls, m, base, (free,))
@@ -651,9 +652,9 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
 
             def F(*z):
                 x, q = list(z[:n]), z[n]
-                pv = {k: mpmath.mpf(v) for k, v in given.items()}
+                pv = {k: decimal_mpf(v) for k, v in given.items()}
                 pv[free] = q
-                p_mp = [pv["delta"], pv["eps"], pv["beta"]] + ([mpmath.mpf(kappa)] if kappa else []) + [m]
+                p_mp = [pv["delta"], pv["eps"], pv["beta"]] + ([decimal_mpf(kappa)] if kappa else []) + [m]
                 res = list(fam.mp.residuals(*x, *p_mp))
                 return res + _extra(fam, event, x, p_mp, m, z[n + 1] if graze_tau else None)
             z0 = [mpmath.mpf(seed[u]) for u in fam.unknowns] + [mpmath.mpf(q0)]

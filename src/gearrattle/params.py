@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import asdict, dataclass, replace
 
@@ -202,3 +203,28 @@ def from_physical(**kw) -> dict:
     """See :func:`gearrattle.design.from_physical` (moved there)."""
     from .design import from_physical as _fp
     return _fp(**kw)
+
+
+# -- how typed parameters are read by the exact solvers -----------------------------------
+#: The one reading of a typed parameter ("5e-5") by every exact computation — the mpmath
+#: solves, the --digits output, the ball-arithmetic certificate (certify.py's "decimal"
+#: convention): the decimal it was typed as (the shortest decimal of its float, its repr),
+#: rounded to the working precision — not the binary64 number float("5e-5") is.
+PARAMETERS_READ_AS = "decimal"
+
+
+def decimal_mpf(x):
+    """The mpmath number of the parameter ``x`` as :data:`PARAMETERS_READ_AS` says: a float
+    (or int) is read as its decimal (repr) at the current working precision — call it inside
+    the solve's ``mpmath.workdps``; an mpf (a value the solver computed) is returned as is."""
+    import mpmath
+    if isinstance(x, (float, int)) and not isinstance(x, bool):
+        return _decimal_mpf(float(x), mpmath.mp.prec)
+    return mpmath.mpf(x)
+
+
+@functools.lru_cache(maxsize=4096)
+def _decimal_mpf(x: float, prec: int):
+    import mpmath
+    with mpmath.workprec(prec):
+        return mpmath.mpf(repr(x))

@@ -94,7 +94,7 @@ CERTIFICATE = {
 CERTIFICATE["event?"] = OneOf("fold", "period-doubling", "grazing")
 CERTIFICATE["parameter?"] = {"certified": bool, "message": str, "name": OneOf("delta", "eps", "beta", "kappa"),
                              "kind?": OneOf("fold", "period-doubling", "grazing"), "value?": str, "bounds?": [str],
-                             "radius?": str, "relative_radius?": str}
+                             "radius?": str, "relative_radius?": str, "contains_printed?": bool}
 ORBIT["certificate?"] = CERTIFICATE
 #: continue --certify: what was proven and what it cost.
 CERTIFY_SUMMARY = {"every": int, "points": int, "proven": int, "events_proven": int, "seconds": NUMBER, "prec": int}
@@ -102,7 +102,8 @@ CERTIFY_SUMMARY = {"every": int, "points": int, "proven": int, "events_proven": 
 SILENT = {"exists": bool, "eps_max": NUMBER, "note?": str}
 
 #: A root of the gluing equations that the exact itinerary check refused (not an orbit).
-REFUSED = {"type": str, "phase": OneOf("in", "out"), "model": OneOf("impact", "pwl"), "reason": str, "message": str}
+REFUSED = {"type": str, "phase": OneOf("in", "out"), "model": OneOf("impact", "pwl"), "reason": str, "message": str,
+           "r?": NUMBER}  # at r ≠ 1 (orbits --r): every type tried that is not an orbit at r, decided at r
 
 LINE = {"event": str, "phase": str, "method?": str, "*": object}
 
@@ -141,7 +142,8 @@ DESIGN_CENSUS = {"starts": int, "seed": int, "t0": NUMBER, "y_range": [NUMBER], 
 #: The command's own fields, after the envelope.
 COMMANDS = {
     "silent": {"silent": SILENT},
-    "orbits": {"silent": SILENT, "orbits": [ORBIT], "digits": int, "refused": [REFUSED]},
+    "orbits": {"silent": SILENT, "orbits": [ORBIT], "digits": int, "refused": [REFUSED],
+               "parameters_read_as?": OneOf("decimal", "binary")},
     "locate": {"event": str, "type": str, "family": str, "period": int, "phase": OneOf("in", "out"),
                "free": OneOf("delta", "eps", "beta"), "value": NUMBER, "exact": str, "digits": int,
                "asymptotic": Null(NUMBER), "in_regime": bool, "verified": bool, "check": str,
