@@ -7,6 +7,9 @@ against the 30-digit reference — simulate() on each flavour of the event kerne
 boundary events/s over 10⁴ trajectories (also shown against simulate() on the
 interpreted kernel on the same starts, measured in the same run); and the time to
 settle the Fig. 17 start on its attractor, against one plain run of the same length.
+The default path of the Python API (issue 16): ``simulate()`` as a user calls it, in a
+fresh process, after one warm-up call — compiled speed from the second call on — against
+the same scipy baseline (its first call's time is reported as well).
 scipy is used here only, as the baseline — never from src/.
 
     .venv/bin/python -c "from bench.bench_simulate import run; import json; print(json.dumps(run(), indent=1))"
@@ -85,12 +88,52 @@ def _err(final, ref):
     return max(dy, dv)
 
 
+#: simulate()'s default path in a fresh process (nothing loaded by other rows): the first
+#: call, then the best of 7 × 10 calls after it. Prints JSON: first, best, flavour.
+_DEFAULT_PATH = """
+import json, sys, time
+from gearrattle.simulation import simulate
+kappa = None if sys.argv[1] == "none" else float(sys.argv[1])
+kw = dict(y0=0.0, v0={v0!r}, periods={periods!r})
+t0 = time.perf_counter(); simulate({d!r}, {e!r}, {b!r}, kappa, **kw); first = time.perf_counter() - t0
+best = float("inf")
+for _ in range(7):
+    t0 = time.perf_counter()
+    for _ in range(10):
+        tr = simulate({d!r}, {e!r}, {b!r}, kappa, **kw)
+    best = min(best, (time.perf_counter() - t0) / 10)
+print(json.dumps(dict(first=first, best=best, flavour=tr._kernel[0].name)))
+"""
+
+
+def _default_path(kappa) -> dict:
+    import json
+    import subprocess
+    import sys
+
+    code = _DEFAULT_PATH.format(v0=V0, periods=PERIODS, d=D, e=E, b=B)
+    env = {k: v for k, v in os.environ.items() if k != "GEARRATTLE_KERNEL"}  # the default, as a user has it
+    out = subprocess.run([sys.executable, "-c", code, "none" if kappa is None else repr(kappa)],
+                         capture_output=True, text=True, check=True, env=env)
+    return json.loads(out.stdout)
+
+
 def run() -> list[dict]:
     rows = []
     for label, kappa in (("pwl", K), ("impacting", None)):
         ref = simulate(D, E, B, kappa, y0=0.0, v0=V0, periods=PERIODS, precision=30).final
         # The impacting baseline has no stiffness: the event is the wall itself.
         t_sc, (sc_final, _) = _best(lambda: _scipy_run(kappa if kappa else None), repeat=3)
+        dp = _default_path(kappa)
+        rows += [
+            dict(name=f"simulate_{label}_fig17_200p_time_default_path", value=dp["best"], unit="s",
+                 baseline=t_sc, ratio=t_sc / dp["best"],
+                 target=f">= 300x faster than scipy DOP853: simulate() as called, after one warm-up call in a "
+                        f"fresh process (ran the {dp['flavour']} kernel)"),
+            dict(name=f"simulate_{label}_fig17_200p_time_default_first_call", value=dp["first"], unit="s",
+                 baseline=t_sc, ratio=t_sc / dp["first"],
+                 target="the first call of a process (may pay numba's on-disk cache load once)"),
+        ]
         for flavour, suffix in (("python", ""), ("compiled", "_compiled")):
             def one(flavour=flavour):
                 return _simulate(D, E, B, kappa, 0.0, V0, 0.0, PERIODS, 1.0, False, None,

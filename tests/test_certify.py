@@ -48,11 +48,10 @@ def test_every_fig17_orbit_is_certified(model):
         assert c.certified, (o.type, o.phase, c.message)
         js = c.as_json()
         assert js["stability"]["verdict"] == ("stable" if o.stable else "unstable")
-        # At the engine's own (binary64) parameters the enclosures agree with its 30-digit root.
-        cb = certify(o, convention="binary").as_json()
+        # At the parameters both read (the decimals typed) the enclosures agree with the 30-digit root.
         for name, val in o.orbit.unknowns().items():
             with mpmath.workdps(50):
-                mid = mpmath.mpf(cb["root"]["unknowns"][name].split(" ± ")[0])
+                mid = mpmath.mpf(js["root"]["unknowns"][name].split(" ± ")[0])
                 assert abs(mid - val) < 1e-27 * max(abs(val), 1e-3), (o.type, name)
         for (re, im), z in zip(js["stability"]["multipliers"], o.multipliers):
             assert abs(float(re.split()[0]) - z.real) < 1e-13 and abs(float(im.split()[0]) - z.imag) < 1e-13

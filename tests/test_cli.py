@@ -25,7 +25,8 @@ def test_orbits_json_schema():
     r = run("orbits", "--json")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
-    assert set(d) == {"command", "params", "model", "warnings", "silent", "digits", "orbits", "refused"}
+    assert set(d) == {"command", "params", "model", "warnings", "silent", "digits", "orbits", "refused",
+                      "parameters_read_as"}
     assert d["command"] == "orbits" and d["model"] == "impact" and d["params"]["kappa"] is None
     assert d["warnings"] == []  # Fig. 17 parameters are inside the asymptotic regime
     o = d["orbits"][0]
@@ -53,7 +54,7 @@ def test_exact_orbits_and_locate_json():
     (["orbits", "--delta", "-1"], "--delta must be a finite number > 0"),
     (["orbits", "--eps", "abc"], "--eps must be a number"),
     (["orbits", "--beta", "nan"], "--beta must be a finite number"),
-    (["orbits", "--kappa", "inf"], "--kappa must be a finite number"),
+    (["orbits", "--kappa", "1e400"], "--kappa must be a number"),  # an overflow; --kappa inf is the impacting model
     (["orbits", "--m-max", "0"], "--m-max must be a whole number in [1, 64]"),
     (["orbits", "--digits", "5", "--exact"], "--digits must be a whole number in [15, 1000]"),
     (["locate", "--family", "P99", "--delta", "1e-3", "--beta", "1e-2"], "family must be P10"),

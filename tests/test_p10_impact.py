@@ -47,7 +47,7 @@ def test_phi_expansion_orders(m, phase):
 def test_closed_form_matches_findroot(m):
     """(63), (65): the derived closed form solves the gluing equations (55)-(56)."""
     with mpmath.workdps(40):
-        d, e = mpmath.mpf(1e-3), mpmath.mpf(2e-3)  # the floats Params holds, exactly
+        d, e = mpmath.mpf("1e-3"), mpmath.mpf("2e-3")  # the decimals typed, as every exact solve reads them
         S = P.exact_sin_argument(d, e, m)
         th = P.exact_theta(d)
         phis = {"in": (mpmath.asin(S) - th) / (2 * mpmath.pi),

@@ -83,3 +83,40 @@ def test_r_with_a_finite_kappa_is_refused_on_the_command_line(capsys):
                                                                "--delta", "5e-5", "--beta", "6e-4"]):
         assert main(argv) == 2
         assert "--r (restitution) applies to the impacting model only" in capsys.readouterr().err
+
+
+def test_orbit_values_are_the_exact_root_and_the_expansion_has_its_own_name():
+    """The Python API returns what the CLI prints: Orbit.values is the exact root (the float
+    of the verified mpf root, exact or not), Orbit.expansion the δ-expansion (eq. 36)."""
+    from gearrattle.orbits import orbits
+    p = Params(5e-5, 1e-4, 6e-4)
+    for exact in (False, True):
+        found = orbits(p, 2, exact=exact)
+        assert len(found) == 8
+        for o in found:
+            assert o.values == {k: float(v) for k, v in o.exact.items()}
+            assert o.expansion is not None and set(o.expansion) == set(o.values)
+            assert o.expansion == o.asymptotic(p)
+            if o.family == "P11":
+                assert o.values != o.expansion  # its δ-expansions err at O(δ²): not the root
+    pwl = orbits(Params(5e-5, 1e-4, 6e-4, 1e8), 1, family="P10")
+    assert pwl and all(o.values == {k: float(v) for k, v in o.exact.items()} for o in pwl)
+
+
+@pytest.mark.parametrize("grid,y_range,v_range,says", [
+    ((0, 5), (-6e-4, 6e-4), (-1e-3, 1e-3), "grid"),
+    ((-3, 5), (-6e-4, 6e-4), (-1e-3, 1e-3), "grid"),
+    ((2.5, 5), (-6e-4, 6e-4), (-1e-3, 1e-3), "grid"),
+    ((5,), (-6e-4, 6e-4), (-1e-3, 1e-3), "grid"),
+    ((5, 5), (1e-4, 1e-4), (-1e-3, 1e-3), "y_range"),
+    ((5, 5), (-6e-4, 6e-4), (1e-3, -1e-3), "v_range"),
+    ((5, 5), (-6e-4, 6e-4), (0.0, float("nan")), "v_range"),
+    ((5, 5), (-6e-4,), (-1e-3, 1e-3), "y_range"),
+])
+def test_basins_refuses_a_bad_grid(grid, y_range, v_range, says, tmp_path):
+    """basins() with a bad grid raises GearRattleError naming it (it used to return empty
+    fractions for a 0 × N grid)."""
+    from gearrattle.census import basins
+    with pytest.raises(GearRattleError, match=says):
+        basins(Params(2e-3, 4e-3, 1e-2), grid, y_range, v_range, store=str(tmp_path / "s.zarr"), periods=10)
+    assert not (tmp_path / "s.zarr").exists()

@@ -334,7 +334,8 @@ def test_kernel_flavour_of_a_run(monkeypatch):
     from gearrattle.simulation import COMPILED_FROM_PERIODS, float_flavour
 
     monkeypatch.delenv("GEARRATTLE_KERNEL", raising=False)
-    assert simulate(periods=2)._kernel[0].name == "python"
+    assert simulate(periods=2)._kernel[0].name == float_flavour(2, warm=True)  # see the default-path test
+    assert float_flavour(2) == "python"  # short runs outside simulate(): interpreted
     assert float_flavour(COMPILED_FROM_PERIODS) == ("compiled" if numba_available() else "python")
     assert simulate(periods=2, precision=20)._kernel[0].name == "mpmath"
     monkeypatch.setenv("GEARRATTLE_KERNEL", "python")
@@ -342,3 +343,36 @@ def test_kernel_flavour_of_a_run(monkeypatch):
     monkeypatch.setenv("GEARRATTLE_KERNEL", "fast")
     with pytest.raises(GearRattleError, match="GEARRATTLE_KERNEL"):
         simulate(periods=2)
+
+
+def test_simulate_default_path_is_compiled_from_the_second_call():
+    """issue 16: simulate() runs on the compiled kernel from its second call in a process on
+    (its first call too where that costs no compilation: numba's on-disk cache, or the kernel
+    already loaded), and the two float64 flavours give the same digits, so which one ran
+    does not change an answer. In a fresh process, so nothing here has loaded numba."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    from gearrattle.kernel import numba_available
+    from gearrattle.simulation import _simulate
+    if not numba_available():
+        pytest.skip("numba is not installed: simulate() has only the interpreted kernel")
+    code = ("import json; from gearrattle.simulation import simulate, compiled_is_cheap; cheap = compiled_is_cheap(); "
+            "a = simulate(periods=20); b = simulate(periods=20); c = simulate(kappa=None, periods=20); "
+            "print(json.dumps([cheap, a._kernel[0].name, b._kernel[0].name, c._kernel[0].name, "
+            "list(a.final), list(b.final)]))")
+    env = {k: v for k, v in os.environ.items() if k != "GEARRATTLE_KERNEL"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert out.returncode == 0, out.stderr
+    cheap, first, second, third, fa, fb = json.loads(out.stdout)
+    assert first == ("compiled" if cheap else "python")
+    assert second == third == "compiled"
+    assert fa == fb  # the same run on the two flavours (or twice on one): the same digits
+    for kappa in (1e8, None):
+        py = _simulate(5e-5, 1e-4, 6e-4, kappa, 0.0, 2 * math.pi * 5e-5, 0.0, 200, 1.0, False, None,
+                       10_000_000, "python")
+        co = _simulate(5e-5, 1e-4, 6e-4, kappa, 0.0, 2 * math.pi * 5e-5, 0.0, 200, 1.0, False, None,
+                       10_000_000, "compiled")
+        assert py.final == co.final and len(py.events) == len(co.events) > 0

@@ -79,7 +79,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import GearRattleError
-from .params import Params
+from .params import Params, restitution
 
 __all__ = ["census_chunk", "history_length", "merge", "wilson", "grid_starts", "random_starts", "Attractor", "BACKENDS",
            "lyapunov", "strobe_jacobians", "CANDIDATE_TOL"]
@@ -994,7 +994,34 @@ def default_budget(delta: float) -> int:
     return int(math.ceil(20 / delta))
 
 
-def basins(params: Params, grid, y_range, v_range, *, t0=0.0, r=1.0, store=None, workers=1,
+#: The largest grid side :func:`basins` takes (the CLI's --grid range).
+GRID_MAX = 4001
+
+
+def check_grid(grid, y_range, v_range):
+    """(NY, NV, y_range, v_range) of a basin grid, or GearRattleError naming what is wrong:
+    two whole numbers in [1, GRID_MAX], and two ranges of two finite numbers lo < hi."""
+    try:
+        ny, nv = grid
+        sizes = [float(ny), float(nv)]
+    except (TypeError, ValueError):
+        raise GearRattleError(f"grid must be two whole numbers (NY, NV) in [1, {GRID_MAX}] (got {grid!r})") from None
+    if not all(math.isfinite(g) and g == int(g) and 1 <= g <= GRID_MAX for g in sizes):
+        raise GearRattleError(f"grid must be two whole numbers (NY, NV) in [1, {GRID_MAX}] (got {grid!r})")
+    out = []
+    for name, rng in (("y_range", y_range), ("v_range", v_range)):
+        try:
+            lo, hi = (float(x) for x in rng)
+        except (TypeError, ValueError):
+            raise GearRattleError(f"{name} must be two finite numbers lo < hi (got {rng!r})") from None
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise GearRattleError(f"{name} must be two finite numbers lo < hi, a range that is not empty "
+                                  f"(got {rng!r})")
+        out.append((lo, hi))
+    return int(sizes[0]), int(sizes[1]), out[0], out[1]
+
+
+def basins(params: Params, grid, y_range, v_range, *, t0=0.0, r=None, store=None, workers=1,
            scheduler=None, dask_processes=True, periods=None, m_max=24, rtol=1e-7, rows_per_chunk=None,
            progress=False, on_chunk=None, backend=None, seed_grid=_SEED_GRID) -> dict:
     """Census of the grid ``grid`` = (NY, NV) over y_range × v_range (end to end) at phase
@@ -1021,7 +1048,8 @@ def basins(params: Params, grid, y_range, v_range, *, t0=0.0, r=1.0, store=None,
     from .cli_args import version
     from .store import SweepStore
 
-    ny, nv = (int(g) for g in grid)
+    ny, nv, y_range, v_range = check_grid(grid, y_range, v_range)
+    r = params.r if r is None else restitution(r, params.kappa)  # Params' one rule for r
     check_starts(params, y_range, v_range)
     ys, vs, Y, V = grid_starts(ny, nv, y_range, v_range)
     budget = int(periods or default_budget(params.delta))

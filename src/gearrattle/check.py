@@ -17,7 +17,7 @@ import numpy as np
 from . import families
 from .errors import GearRattleError
 from .orbits import NoOrbit, solve_exact
-from .params import Params, positive, whole
+from .params import Params, decimal_mpf, positive, whole
 
 DEFAULT_DELTAS = (4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4)
 
@@ -60,7 +60,7 @@ def check(family="P10", m=1, phase="out", *, eps1=2.0, beta1=12.0, kappa1=None, 
         p = Params(d, eps, beta1 * d, None if kappa1 is None else kappa1 / d**2)
         with mpmath.workdps(digits + 10):
             cs = {u: fam.coefficients(u, phase, m, p, flavour="mp", scaling=scaling) for u in fam.unknowns}
-            dd = mpmath.mpf(d)
+            dd = decimal_mpf(d)  # δ as typed, as the exact solve reads it
             seed = {u: sum(c * dd**k for k, c in enumerate(cs[u])) for u in fam.unknowns}
             try:
                 x = solve_exact(fam, m, phase, p, seed=seed, digits=digits)

@@ -198,17 +198,24 @@ class Family:
                                   f"({self.model} model" + (", ε = ε₂δ² scaling)" if scaling == 2 else ")"))
         return e["functions"][self.unknowns.index(unknown)]
 
-    def scaled_args(self, params, m: int, scaling: int = 1) -> list:
-        sc = {**params.scaled(), "m": m}
+    def scaled_args(self, params, m: int, scaling: int = 1, flavour: str = "np") -> list:
+        """The arguments of the expansion coefficients: β₁ = β/δ, ε₁ = ε/δ, … (eqs. 26-28, 137);
+        in the mpmath flavour from the parameters as typed (decimals) at the working precision."""
+        if flavour == "mp":
+            from .params import decimal_mpf
+            d, e, b = (decimal_mpf(x) for x in (params.delta, params.eps, params.beta))
+            sc = dict(epsilon1=e / d, beta1=b / d, epsilon2=e / d**2)
+            if params.kappa is not None:
+                sc["kappa1"] = decimal_mpf(params.kappa) * d**2
+        else:
+            sc = params.scaled()
+        sc["m"] = m
         return [sc[a] for a in self.manifest["scalings"][scaling]["args"]]
 
     def coefficients(self, unknown: str, phase: str, m: int, params, flavour="np", scaling: int = 1):
         mod = self.np if flavour == "np" else self.mp
         fn = getattr(mod, self.coeff_name(unknown, phase, m, scaling))
-        args = self.scaled_args(params, m, scaling)
-        if flavour == "mp":
-            import mpmath
-            args = [mpmath.mpf(a) if not isinstance(a, int) else a for a in args]
+        args = self.scaled_args(params, m, scaling, flavour)
         c = fn(*args)
         return c if isinstance(c, tuple) else (c,)
 
@@ -218,8 +225,8 @@ class Family:
         order = len(cs) - 1 if order is None else min(order, len(cs) - 1)
         d = params.delta
         if flavour == "mp":
-            import mpmath
-            d = mpmath.mpf(d)
+            from .params import decimal_mpf
+            d = decimal_mpf(d)
         return horner(cs[: order + 1], d)
 
     # -- lines, conditions, seeds -----------------------------------------------------

@@ -1,13 +1,13 @@
 """Rattling periodic orbits at given parameters: existence, stability, a-posteriori check.
 
-For each family the generated δ-expansions give a first answer (``method =
-"asymptotic"``) and the seed of the one solver for every orbit type
-(:func:`gearrattle.engine.solve`): the expansion's unknowns become the orbit's events
-through the roles the family's manifest gives them (:meth:`Family.events`), the engine
-solves the gluing equations of that itinerary exactly, checks the root a posteriori —
-each leg stays in the regime its itinerary names, with no extra boundary crossing —
-and gives its Floquet multipliers; the paper's unknowns (φ, v, …) are read back from
-the engine's events by the same roles (``method = "exact"`` reports those digits). The
+For each family the generated δ-expansions give a first answer (``Orbit.expansion``)
+and the seed of the one solver for every orbit type (:func:`gearrattle.engine.solve`):
+the expansion's unknowns become the orbit's events through the roles the family's
+manifest gives them (:meth:`Family.events`), the engine solves the gluing equations of
+that itinerary exactly, checks the root a posteriori — each leg stays in the regime its
+itinerary names, with no extra boundary crossing — and gives its Floquet multipliers;
+the paper's unknowns (φ, v, …) are read back from the engine's events by the same roles
+(``Orbit.values``, ``Orbit.exact``: the exact root, what the CLI prints). The
 conditions f = 0 are only necessary (section 5.2): an orbit that fails the check is not
 reported.
 
@@ -41,15 +41,18 @@ class Orbit:
       P(m,1,0)), ``model`` ("impact" or "pwl"),
       ``m`` (period in forcing periods), ``phase`` ("in" or "out": the two branches of
       each type, section 6.1; out-of-phase P(m,1,0) impacts near t = m/2 + k);
-    * ``values``: unknown name → float, the family's unknowns named as in the paper —
+    * ``values``: unknown name → float of the exact root (what the CLI prints), the
+      family's unknowns named as in the paper —
       P(m,1,0) impacting ``phi``, ``v`` (impact phase φ of eq. 53 and impact speed);
       P(m,1,0) PWL ``phi``, ``sigma``, ``va``, ``vb`` (contact entry φ, contact time σ,
       speeds entering and leaving contact); P(m,1,1) impacting ``phi``, ``psi``, ``v1``,
       ``v2`` (impact times at +β and −β, speeds there); P(m,1,1) PWL ``phi``, ``psi``,
       ``sigma1``, ``sigma2``, ``v1`` … ``v4`` (entry/exit speeds of the +β contact, then of
-      the −β contact). ``method`` says where they come from: "asymptotic" (the
-      δ-expansion) or "exact" (the root of the gluing equations, also in ``exact``);
+      the −β contact). ``method`` says how the root was seeded: "exact" (from the
+      δ-expansion) or "exact (seeded by the impacting orbit)" (a PWL family without one);
     * ``exact``: unknown name → mpf, the verified exact root (always solved);
+    * ``expansion``: unknown name → float, the δ-expansion (eq. 36) at these parameters,
+      where one is generated (r = 1), else None;
     * ``multipliers``: the two Floquet multipliers (complex), largest modulus first,
       always from the exact root; ``as_json`` writes each as ``[re, im]``;
     * ``stable``: both |multipliers| < 1; ``verified``: the exact root passed the
@@ -64,7 +67,7 @@ class Orbit:
     model: str
     m: int
     phase: str
-    values: dict  # unknown name → float (as printed: asymptotic or exact)
+    values: dict  # unknown name → float of the exact root (as printed)
     multipliers: tuple[complex, complex]
     stable: bool
     method: str
@@ -78,6 +81,8 @@ class Orbit:
     #: was reached from the r = 1 seed: "seeded at r" or "continued in r from 1 (n points)".
     r: float = 1.0
     seeded_by: str | None = None
+    #: The δ-expansion of every unknown (floats) where one is generated (r = 1), else None.
+    expansion: dict | None = None
 
     @property
     def type(self) -> str:
@@ -89,8 +94,6 @@ class Orbit:
 
     def asymptotic(self, params: Params) -> dict | None:
         """The δ-expansion of every unknown at ``params``, or None where none is generated."""
-        if self.method == "asymptotic":
-            return {k: float(v) for k, v in self.values.items()}
         if self.r != 1:
             return None  # the generated δ-expansions are those of r = 1 (elastic impacts)
         fam = families.get(self.family, self.model)
@@ -249,6 +252,9 @@ def orbits(params: Params, m_max: int = 4, exact: bool = False, digits: int = 30
 
     Roots of the gluing equations whose trajectory fails the exact itinerary check are
     not orbits; with ``refused`` (a list) they are reported there with the reason.
+
+    ``exact``: solve to ``digits`` digits (else to 20); either way ``Orbit.values`` is the
+    exact root and ``Orbit.expansion`` the δ-expansion.
 
     ``progress(done, total)``, if given, is called after each (family, m, phase) tried."""
     m_max = whole("m_max", m_max, 1, 64)
@@ -409,18 +415,14 @@ def one_orbit(fam, m, phase, params, exact=False, digits=30, refused: list | Non
         return None
     if how is None and not _same_branch(fam, asym, ex):
         return None  # Newton wandered to another orbit type's root: not this branch
-    # Without a generated expansion there is no asymptotic answer to report: say so.
-    use_exact = exact or not has_exp
-    values = ex if use_exact else asym
     # Stability always from the verified exact root: the monodromy is far more sensitive
     # than the orbit — Φ₂(σ) turns by ωσ with ω ~ √(2κ), so an O(δ²) error in a contact
     # time is an O(1) error in the PWL multipliers (P(m,1,1) is expanded to δ¹ only).
-    method = "exact" if exact else ("asymptotic" if has_exp else "exact (seeded by the impacting orbit)")
+    method = "exact" if has_exp or r != 1 else "exact (seeded by the impacting orbit)"
     adm = eo.admissibility
-    if r != 1:
-        values, method = ex, "exact"  # the expansions are those of r = 1
-    return Orbit(fam.family, fam.model, m, phase, {k: float(v) for k, v in values.items()}, eo.multipliers,
-                 eo.stable, method, True, adm.message, ex, adm, eo, r, how)
+    expansion = {k: float(v) for k, v in asym.items()} if has_exp and r == 1 else None  # those of r = 1
+    return Orbit(fam.family, fam.model, m, phase, {k: float(v) for k, v in ex.items()}, eo.multipliers,
+                 eo.stable, method, True, adm.message, ex, adm, eo, r, how, expansion)
 
 
 def _same_branch(fam, asym, ex) -> bool:
