@@ -334,7 +334,9 @@ def test_kernel_flavour_of_a_run(monkeypatch):
     from gearrattle.simulation import COMPILED_FROM_PERIODS, float_flavour
 
     monkeypatch.delenv("GEARRATTLE_KERNEL", raising=False)
-    assert simulate(periods=2)._kernel[0].name == float_flavour(2, warm=True)  # see the default-path test
+    # simulate()'s own module's rule (a test elsewhere may have re-imported gearrattle): see
+    # test_simulate_default_path_is_compiled_from_the_second_call.
+    assert simulate(periods=2)._kernel[0].name == simulate.__globals__["float_flavour"](2, warm=True)
     assert float_flavour(2) == "python"  # short runs outside simulate(): interpreted
     assert float_flavour(COMPILED_FROM_PERIODS) == ("compiled" if numba_available() else "python")
     assert simulate(periods=2, precision=20)._kernel[0].name == "mpmath"

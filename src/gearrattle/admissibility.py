@@ -230,8 +230,9 @@ def check_legs(raw, params, *, digits: int = 30, grazing: bool = False) -> Admis
     regimes "freeplay", "contact_plus", "contact_minus"."""
     with mpmath.workdps(digits + 10):
         raw = [(reg, *(mpmath.mpf(v) for v in vals)) for reg, *vals in raw]
-        k = None if params.kappa is None else mpmath.mpf(params.kappa)
-        p = (mpmath.mpf(params.delta), mpmath.mpf(params.eps), mpmath.mpf(params.beta), k)
+        from .params import decimal_mpf  # the parameters as typed, as the solve read them
+        k = None if params.kappa is None else decimal_mpf(params.kappa)
+        p = (decimal_mpf(params.delta), decimal_mpf(params.eps), decimal_mpf(params.beta), k)
         beta = p[2]
         tol = beta * mpmath.mpf(10) ** (-(digits // 2))
         t_tol = mpmath.mpf(10) ** (-(digits // 4))

@@ -28,7 +28,7 @@ from .errors import GearRattleError
 from .admissibility import check_itinerary
 from .admissibility import json_margin as _json_margin
 from .generated import model_numpy as flow_np
-from .params import Params, whole
+from .params import Params, decimal_mpf, whole
 
 
 @dataclass
@@ -322,7 +322,7 @@ def single_impact_at_r(fam, m: int, phase: str, params: Params, r: float, digits
     if fam.model != "impact" or fam.walls != ("+",):
         return None
     with mpmath.workdps(digits + 10):
-        d, e, rr = mpmath.mpf(params.delta), mpmath.mpf(params.eps), mpmath.mpf(r)
+        d, e, rr = decimal_mpf(params.delta), decimal_mpf(params.eps), decimal_mpf(r)
         two_pi = 2 * mpmath.pi
         bracket = (2 * two_pi * m * d * mpmath.exp(-d * m) / (-mpmath.expm1(-d * m))
                    + 2 * two_pi * d * m / (1 + rr) - 2 * two_pi)
