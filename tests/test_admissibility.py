@@ -84,10 +84,10 @@ def test_turning_point_matches_independent_integration():
     adm = check_itinerary(fam, x, 1, p, digits=30)
     (t_min, y_min), = adm.legs[0].turning
     with mpmath.workdps(30):
-        d, e = mpmath.mpf(D), mpmath.mpf(E)
+        d, e = mpmath.mpf(repr(D)), mpmath.mpf(repr(E))  # the decimals typed, as the exact solve reads them
         t0 = x["phi"]
         sol = mpmath.odefun(lambda t, u: [u[1], -d * u[1] + 4 * mpmath.pi * d + e * mpmath.cos(2 * mpmath.pi * t)],
-                            t0, [mpmath.mpf(p.beta), -x["v"]])
+                            t0, [mpmath.mpf(repr(p.beta)), -x["v"]])
         t_ref = mpmath.findroot(lambda t: sol(t)[1], t_min)
         y_ref = sol(t_ref)[0]
     assert abs(t_ref - t_min) < 1e-18 and abs(y_ref - y_min) < 1e-20

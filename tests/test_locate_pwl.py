@@ -123,8 +123,9 @@ def test_graze_t_hat_is_the_time_of_the_freeplay_minimum(phase, kappa):
     assert abs(t_hat - (r["orbit"]["phi"] + m / 2)) < 0.01
     with mpmath.workdps(40):
         x = [mpmath.mpf(r["orbit_exact"][u]) for u in fam.unknowns]
-        d, e, b = mpmath.mpf(delta), mpmath.mpf(eps), mpmath.mpf(r["exact"])
-        p = [d, e, b] + ([mpmath.mpf(kappa)] if kappa else []) + [m]
+        # The decimals typed, as the exact solve reads them (params.PARAMETERS_READ_AS).
+        d, e, b = mpmath.mpf(repr(delta)), mpmath.mpf(repr(eps)), mpmath.mpf(r["exact"])
+        p = [d, e, b] + ([mpmath.mpf(repr(kappa))] if kappa else []) + [m]
         legs = fam.mp.legs(*x, *p)
         i = list(fam.mp.LEG_REGIMES).index("freeplay")
         t0, y0, v0, dur = legs[4 * i: 4 * i + 4]

@@ -340,7 +340,8 @@ def _root(sh: Shooting, x0: list, digits: int) -> list:
     return x
 
 
-def solve(events, period: int, params: Params, *, r: float | None = None, digits: int = 30, t0: float = 0.0) -> ExactOrbit:
+def solve(events, period: int, params: Params, *, r: float | None = None, digits: int = 30,
+          t0: float = 0.0) -> ExactOrbit:
     """The exact orbit whose events are near ``events`` (:class:`Event`s, any order): one
     event per impact (impacting model, ``params.kappa`` None) or contact (PWL) in one
     period ``period``. Raises :class:`NoOrbit` when there is no root near them, or when the

@@ -329,9 +329,9 @@ def single_impact_at_r(fam, m: int, phase: str, params: Params, r: float, digits
         norm = mpmath.sqrt(d * d + two_pi ** 2)
         a = norm / e * bracket
         if abs(a) > 1:
-            return None, (f"no such orbit at r = {r:g}: the arcsin argument of (65) generalised to restitution r, "
-                          f"√(δ²+4π²)/ε·(4πmδe^(−δm)/(1−e^(−δm)) + 4πδm/(1+r) − 4π), is {mpmath.nstr(a, 6)} "
-                          f"(|·| > 1); it would need ε > {mpmath.nstr(norm * abs(bracket), 6)}")
+            return None, (f"no such orbit at r = {r:g}: the arcsin argument of (65) generalised to restitution "
+                          "r, √(δ²+4π²)/ε·(4πmδe^(−δm)/(1−e^(−δm)) + 4πδm/(1+r) − 4π), is "
+                          f"{mpmath.nstr(a, 6)} (|·| > 1); it would need ε > {mpmath.nstr(norm * abs(bracket), 6)}")
         theta = mpmath.asin(a) if phase == "in" else mpmath.pi - mpmath.asin(a)
         phi = (theta - mpmath.atan(d / two_pi)) / two_pi
         v_in = 2 * two_pi * d * m / (1 + rr)
