@@ -93,3 +93,43 @@ def test_outside_the_regime_is_said():
     r = run("orbits", "--kappa", "1", "--json")
     assert r.returncode == 0, r.stderr
     assert any("kappa·delta²" in w for w in json.loads(r.stdout)["warnings"])
+
+
+# -- start-up: building the parser imports no engine (issue 16, item 5) ----------------
+
+HEAVY = ("numpy", "mpmath", "sympy", "numba")
+
+
+def _commands():
+    """The commands as the parser has them (not a hand list)."""
+    import argparse
+
+    from gearrattle.cli import build_parser
+    ap = build_parser()
+    sub = next(a for a in ap._actions if isinstance(a, argparse._SubParsersAction))
+    return sub.choices
+
+
+def test_help_imports_no_heavy_library():
+    """`gearrattle --help` and every `gearrattle CMD --help` leave numpy, mpmath, sympy and numba
+    unimported: the parser is built from literals (cli_limits.py), the engines load when a
+    command runs. Checked in a fresh interpreter per screen (sys.modules, not a timing)."""
+    names = [""] + sorted(_commands())
+    assert len(names) > 10
+    probe = ("import sys\nfrom gearrattle.cli import main\n"
+             "for argv in sys.argv[1:]:\n"
+             "    try:\n        main([*argv.split(), '--help'])\n    except SystemExit:\n        pass\n"
+             f"print([m for m in {HEAVY!r} if m in sys.modules], file=sys.stderr)\n")
+    for name in names:
+        r = subprocess.run([sys.executable, "-c", probe, name], capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        assert r.stderr.strip().splitlines()[-1] == "[]", (name or "gearrattle", r.stderr)
+
+
+def test_parser_limits_are_the_engines():
+    """cli_limits.py copies what the engines define, so that the parser need not import them."""
+    from gearrattle import cli_limits, continuation, diagram, simulation
+    assert cli_limits.M_MAX_MAX == simulation.M_MAX_MAX
+    assert cli_limits.CONTINUATION_PARAMETERS == continuation.PARAMETERS
+    assert cli_limits.CONTINUATION_KINDS == continuation.KINDS
+    assert cli_limits.DIAGRAM_PARAMETERS == diagram.PARAMETERS

@@ -482,8 +482,8 @@ rotation, speeds dy/dt. How to read a line:
 def build_parser():
     ap = _Parser(prog="gearrattle", description=__doc__,
                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    from .cli_args import version
-    ap.add_argument("--version", action="version", version=f"%(prog)s {version()}")
+    from .cli_args import VersionAction
+    ap.add_argument("--version", action=VersionAction, help="show the installed version and exit")
     sub = ap.add_subparsers(dest="command", metavar="COMMAND")  # sub-parsers are _Parser too
 
     p = sub.add_parser("silent", help="does the permanent-contact (silent) solution exist? eqs. (22)-(23)")

@@ -107,6 +107,17 @@ def whole(name, lo, hi):
     return parse
 
 
+class VersionAction(argparse.Action):
+    """--version, read from the installed metadata only when asked (importlib.metadata
+    costs ~20 ms of start-up; argparse's own action needs the string when the parser is built)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        parser.exit(0, f"{parser.prog} {version()}\n")
+
+
 def version() -> str:
     from importlib.metadata import PackageNotFoundError
     from importlib.metadata import version as _v
@@ -146,7 +157,8 @@ def restitution_option(p, more: str = ""):
 
 def strobe_start_options(p, *, required: bool):
     """--period, --state Y V, --t0: an orbit given by a strobe state on it."""
-    from .simulation import M_MAX_MAX, T0_MAX, T0_WHY
+    from .cli_limits import M_MAX_MAX
+    from .params import T0_MAX, T0_WHY
     p.add_argument("--period", type=whole("--period", 1, M_MAX_MAX), required=required, default=None,
                    help=f"period N of the orbit in forcing periods, 1..{M_MAX_MAX}")
     p.add_argument("--state", type=number("--state", -HUGE, strict=False, hi=HUGE), nargs=2, required=required,

@@ -53,7 +53,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 def model_args(p):
     from .cli_args import HUGE, number
     from .params import FIG17
-    from .simulation import T0_MAX, T0_WHY
+    from .params import T0_MAX, T0_WHY
     p.add_argument("--delta", type=number("--delta", hi=HUGE), required=True, help="damping δ > 0")
     p.add_argument("--eps", type=number("--eps", hi=HUGE), required=True, help="forcing ε > 0")
     p.add_argument("--beta", type=number("--beta", hi=HUGE), default=FIG17["beta"], help="half backlash β > 0")
@@ -67,7 +67,7 @@ def model_args(p):
 
 def sweep_args(p):
     from .cli_args import executor_options, number, whole
-    from .simulation import PERIODS_MAX
+    from .params import PERIODS_MAX
     p.add_argument("--periods", type=number("--periods", 0, hi=PERIODS_MAX), default=None,
                    help="budget of forcing periods per start, in (0, 1e7] (default 10 damping times, 20/δ)")
     p.add_argument("--m-max", type=whole("--m-max", 1, 200), default=24, help="largest period tried, 1..200 (default 24)")

@@ -40,7 +40,8 @@ period-doubling line ending on a grazing line)."""
 def add_parser(subparsers) -> argparse.ArgumentParser:
     from .cli_args import (HUGE, certify_options, model_options, number, restitution_option,
                            strobe_start_options, whole)
-    from .continuation import KINDS, PARAMETERS
+    from .cli_limits import CONTINUATION_KINDS as KINDS
+    from .cli_limits import CONTINUATION_PARAMETERS as PARAMETERS
 
     p = subparsers.add_parser("continue", help="follow an orbit in a parameter: folds, period doublings, grazings",
                               description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)

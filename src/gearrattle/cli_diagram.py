@@ -36,8 +36,8 @@ strobe y/beta of the up sweep and the down sweep in two colours."""
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     from .cli_args import HUGE, executor_options, model_options, number, restitution_option, whole
-    from .diagram import PARAMETERS
-    from .simulation import PERIODS_MAX, T0_MAX, T0_WHY
+    from .cli_limits import DIAGRAM_PARAMETERS as PARAMETERS
+    from .params import PERIODS_MAX, T0_MAX, T0_WHY
 
     p = subparsers.add_parser("diagram", help="brute-force bifurcation diagram, up and down, with the exact branches",
                               description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)

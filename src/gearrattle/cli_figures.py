@@ -5,7 +5,6 @@ from __future__ import annotations
 import errno
 import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -29,6 +28,8 @@ def check_out(out, names=NAMES) -> Path:
     under one, cannot be created, is not writable, or holds a folder where a figure's
     NAME.png / NAME.pdf would go.
     """
+    import tempfile
+
     from .errors import GearRattleError
     p = Path(out)
     if p.exists() and not p.is_dir():

@@ -48,7 +48,8 @@ and, with --settle, settled."""
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     from .cli_args import HUGE, number, whole
-    from .simulation import M_MAX_MAX, PERIODS_MAX, T0_MAX, T0_WHY
+    from .cli_limits import M_MAX_MAX
+    from .params import PERIODS_MAX, T0_MAX, T0_WHY
 
     p = subparsers.add_parser(
         "simulate",

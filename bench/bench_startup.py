@@ -1,0 +1,61 @@
+"""Start-up of the command line (issue 16, item 5): ``gearrattle --help`` and
+``gearrattle CMD --help`` in ≤ 0.1 s, against ``python -c pass`` measured in the same run.
+
+Each row is the best (minimum) wall time of REPEAT fresh interpreter processes, as
+hyperfine's ``--min`` reads it: the least disturbed run on a shared machine. The ratio
+is the command's time over the bare interpreter's; the absolute target is the issue's.
+
+    .venv/bin/python -c "from bench.bench_startup import run; import json; print(json.dumps(run(), indent=1))"
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+REPEAT = 15
+#: The help screens timed: the top level and the commands whose engines are heaviest.
+HELPS = ((), ("orbits",), ("simulate",), ("basins",), ("continue",), ("diagram",), ("design",), ("figure",))
+
+
+def _best(argv, repeat=REPEAT) -> float:
+    best = float("inf")
+    for _ in range(repeat):
+        t = time.perf_counter()
+        subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def _load():
+    try:
+        return f"load {os.getloadavg()[0]:.2f}"
+    except OSError:  # pragma: no cover - not on every platform
+        return "load ?"
+
+
+def _command() -> list[str]:
+    """The installed console script beside this interpreter (what a user runs), else -m."""
+    script = Path(sys.executable).with_name("gearrattle")
+    return [str(script)] if script.exists() else [sys.executable, "-m", "gearrattle.cli"]
+
+
+def run() -> list[dict]:
+    base = _best([sys.executable, "-c", "pass"])
+    cmd = _command()
+    rows = []
+    for args in HELPS:
+        t = _best([*cmd, *args, "--help"])
+        name = "_".join(("startup_help",) + args)
+        rows.append(dict(name=f"{name}_time", value=t, unit="s", baseline=base, ratio=t / base,
+                         target=f"<= 0.1 s (baseline: python -c pass; {_load()})"))
+    return rows
+
+
+if __name__ == "__main__":  # pragma: no cover
+    import json
+
+    print(json.dumps(run(), indent=1))
