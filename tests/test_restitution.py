@@ -37,8 +37,13 @@ def test_r1_unchanged_text():
 
 
 def test_r1_unchanged_json():
+    """Without --r the output is the recorded one; with --r 1 it is that with r = 1 under params
+    (r is in params whenever it is set, issue 16), nothing else changed."""
     want = (GOLDEN / "orbits_fig17.json").read_text()
-    assert run("orbits", "--r", "1", "--json").stdout == want
+    assert run("orbits", "--json").stdout == want
+    got = json.loads(run("orbits", "--r", "1", "--json").stdout)
+    assert got["params"].pop("r") == 1.0
+    assert got == json.loads(want)
 
 
 def test_r_with_kappa_refused():

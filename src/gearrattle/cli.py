@@ -15,7 +15,6 @@ rotation with walls at ±β, speeds dy/dt. `orbits` defaults to the impacting mo
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import textwrap
@@ -50,18 +49,9 @@ def _family(text):
 
 
 def _json_out(obj):
-    print(json.dumps(_finite(obj), indent=2, ensure_ascii=False, allow_nan=False))
-
-
-def _finite(obj):
-    """NaN and ±inf become null: the output is standard JSON (docs/json.md)."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    return obj
+    """One JSON object on stdout, as every command writes it (schema.dumps: docs/json.md)."""
+    from .schema import dumps
+    print(dumps(obj))
 
 
 def _envelope(command, params=None, **fields):
@@ -137,7 +127,7 @@ def cmd_orbits(a):
         for o, js in zip(found, objs):
             if id(o) in certs:
                 js["certificate"] = certs[id(o)].as_json()
-        head = p if r == 1 else {**p.as_dict(), "r": r}
+        head = p if a.r is None else {**p.as_dict(), "r": r}  # r whenever it is set
         _json_out(_envelope("orbits", head, warnings=p.regime_warnings(), silent=s, digits=solve, orbits=objs, refused=refused))
         return 0
     from .schema import fmt
@@ -183,7 +173,7 @@ def cmd_locate(a):
     from .loci import locate
     r = locate(a.family, a.m, a.phase, a.event, delta=a.delta, eps=a.eps, beta=a.beta, kappa=a.kappa,
                digits=a.digits, r=1.0 if a.r is None else a.r)
-    js = _locate_json(r, a.kappa)
+    js = _locate_json(r, a.kappa, r_given=a.r is not None)
     cert = None
     if a.certify:  # ball-arithmetic proof of the point (certify.py): the parameter enclosed, the orbit there
         from .certify import certify_located
@@ -215,7 +205,7 @@ def cmd_locate(a):
     return 0
 
 
-def _locate_json(r, kappa):
+def _locate_json(r, kappa, r_given=False):
     """locate's result in the common vocabulary: the solved (δ, ε, β) under params, the
     free parameter's name and value, the orbit there as an orbit object."""
     from . import families
@@ -235,7 +225,7 @@ def _locate_json(r, kappa):
     skip = {"delta", "eps", "beta", "given", "orbit", "m", "model", "asymptotic", "multipliers", "margin", "r"}
     extra = {k: v for k, v in r.items() if k not in skip}
     extra.update({k: v for k, v in r["orbit"].items() if k not in fam.unknowns})  # e.g. t_hat
-    head = p if r.get("r", 1.0) == 1 else {**p.as_dict(), "r": r["r"]}
+    head = p if not r_given and r.get("r", 1.0) == 1 else {**p.as_dict(), "r": r.get("r", 1.0)}
     return _envelope("locate", head, warnings=p.regime_warnings(), **{**extra, "free": free, "value": r[free],
                                                                        "period": r["m"],
                                      "asymptotic": r.get("asymptotic"), "orbit": orb.as_json(p)})

@@ -220,7 +220,7 @@ def plot(path, res, p, param):
         ax.plot(xs, ys, ".", ms=3 if sw["direction"] == "up" else 5, color=colours[sw["direction"]],
                 alpha=0.8 if sw["direction"] == "up" else 0.45, zorder=3 if sw["direction"] == "up" else 2)
         # No strobe points where the run chattered: a cross on the wall it was coming to rest on.
-        ch = [(q["value"], math.copysign(1.0, q["final"][0])) for q in sw["points"] if q["label"] == "chattering"]
+        ch = [(q["value"], math.copysign(1.0, q["final"]["y"])) for q in sw["points"] if q["label"] == "chattering"]
         if ch:
             ax.plot(*zip(*ch), "x", ms=5 if sw["direction"] == "up" else 7, color=colours[sw["direction"]],
                     alpha=0.8 if sw["direction"] == "up" else 0.45)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 
@@ -230,7 +229,8 @@ def run(args) -> int:
             return 2
         out["plot"] = args.plot
     if args.json:
-        print(json.dumps(out, indent=1, allow_nan=False, default=_json_default))
+        from .schema import dumps
+        print(dumps(out))
     else:
         t, y, v = t_f, y_f, v_f
         model = "impacting model" if kappa is None else f"PWL model, κ = {kappa:g}"
@@ -289,14 +289,6 @@ def _progress_sink():
         if done >= total or not mt.group(3).split(" s: ")[-1].startswith("transient"):
             bar.close()
     return sink
-
-
-def _json_default(x):
-    """numpy scalars and mpf in the output are numbers (docs/json.md)."""
-    try:
-        return float(x)
-    except (TypeError, ValueError):
-        return str(x)
 
 
 def _dense(pieces):

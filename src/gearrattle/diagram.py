@@ -412,6 +412,7 @@ def run_sweep(params: Params, param: str, lo: float, hi: float, steps: int, *, r
          "periods": (("sweep", "value"), np.zeros((S, n))),
          "final_y": (("sweep", "value"), np.full((S, n), np.nan)),
          "final_v": (("sweep", "value"), np.full((S, n), np.nan)),
+         "final_t": (("sweep", "value"), np.full((S, n), np.nan)),
          "branches_found": (("flag",), np.full(1, -1, dtype=np.int32))},
         coords={"sweep": np.arange(S), "value": values, "sample": np.arange(K),
                 "down": ("sweep", np.array([s[0] == "down" for s in sweeps], dtype=np.int8)),
@@ -519,7 +520,8 @@ def _write_segment(st, key, s, idx, out):
               "residual": (("sweep", "value"), f("residual")),
               "periods": (("sweep", "value"), f("periods")),
               "final_y": (("sweep", "value"), np.array([[r["final"][0] for r in rows]])),
-              "final_v": (("sweep", "value"), np.array([[r["final"][1] for r in rows]]))},
+              "final_v": (("sweep", "value"), np.array([[r["final"][1] for r in rows]])),
+              "final_t": (("sweep", "value"), np.array([[r["final"][2] for r in rows]]))},
              {"final": out["final"], "status": [r["status"] for r in rows]})
 
 
@@ -528,6 +530,9 @@ def _sweeps_of(ds, sweeps, status) -> list:
     out = []
     A = {k: ds[k].values for k in ("y", "v", "kind", "period", "n_plus", "n_minus", "residual", "periods",
                                    "final_y", "final_v")}  # read once: each .values reads the store
+    # The time of the final state (in [t0, t0 + 1)); a store written before it was kept
+    # holds only states that ended on the strobe phase t0 or chattered (time unknown: null).
+    A["final_t"] = ds["final_t"].values if "final_t" in ds else np.full(A["final_y"].shape, np.nan)
     values = ds["value"].values
     for s, (d, j, y0, v0) in enumerate(sweeps):
         pts = []
@@ -539,7 +544,9 @@ def _sweeps_of(ds, sweeps, status) -> list:
                                        status.get((s, i), "")),
                         "period": m or None, "residual": float(A["residual"][s, i]),
                         "periods": float(A["periods"][s, i]),
-                        "final": [float(A["final_y"][s, i]), float(A["final_v"][s, i])]})
+                        # the state carried on to the next value, replayable: (t, y, y')
+                        "final": {"t": float(A["final_t"][s, i]), "y": float(A["final_y"][s, i]),
+                                  "dy": float(A["final_v"][s, i])}})
         out.append({"direction": d, "start": {"y0": y0, "v0": v0}, "points": pts})
     return out
 

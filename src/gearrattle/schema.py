@@ -182,7 +182,7 @@ COMMANDS = {
                 "sweeps": [{"direction": OneOf("up", "down"), "start": {"y0": NUMBER, "v0": NUMBER},
                             "points": [{"value": NUMBER, "y": [Null(NUMBER)], "v": [Null(NUMBER)], "label": str,
                                         "period": Null(int), "residual": Null(NUMBER), "periods": NUMBER,
-                                        "final": [NUMBER]}]}],
+                                        "final": {"t": Null(NUMBER), "y": NUMBER, "dy": NUMBER}}]}],
                 "branches": Null([{"type": str, "period": int, "seed": str, "start": NUMBER,
                                    "points": [{"value": NUMBER, "stable": bool, "y": [NUMBER], "v": [NUMBER],
                                                "multipliers": [[Null(NUMBER)]], "margin": Null(NUMBER)}],
@@ -349,6 +349,40 @@ def events(fam, x: dict, m: int, params) -> list[dict]:
             continue
         out.append({k: (float(v) if not isinstance(v, str) else v) for k, v in ev.items()})
     return sorted(out, key=lambda e: e["t"])
+
+
+#: One layout for every command's JSON: two-space indentation, plain UTF-8 (δ, not \u03b4).
+INDENT = 2
+
+
+def dumps(obj) -> str:
+    """``obj`` as the JSON text every command prints: standard JSON (NaN and ±inf become
+    null), :data:`INDENT`, UTF-8 characters as themselves; numpy scalars and arrays, mpmath
+    numbers and complex numbers ([re, im]) are written as numbers."""
+    import json
+    return json.dumps(_finite(obj), indent=INDENT, ensure_ascii=False, allow_nan=False, default=_plain)
+
+
+def _finite(obj):
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    return obj
+
+
+def _plain(x):
+    """What json cannot write itself: numpy and mpmath scalars, arrays, complex numbers."""
+    if hasattr(x, "tolist"):  # numpy scalars and arrays
+        return _finite(x.tolist())
+    if isinstance(x, complex) or (hasattr(x, "real") and hasattr(x, "imag")):
+        return [_finite(float(x.real)), _finite(float(x.imag))]
+    try:
+        return _finite(float(x))
+    except (TypeError, ValueError):
+        return str(x)
 
 
 def finite_or_none(x):
