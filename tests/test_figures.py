@@ -214,3 +214,21 @@ def test_figure_names_match(tmp_path):
     from gearrattle.cli_figures import NAMES, check_out
     assert tuple(figures.FIGURES) == NAMES
     assert check_out(tmp_path / "new" / "dir").is_dir()  # a missing folder is made
+
+
+@pytest.mark.parametrize("asked", [False, True])
+def test_figure_progress_only_on_a_terminal_or_asked(asked, tmp_path, capsys, monkeypatch):
+    """`figure all 2>err` writes nothing to err (it wrote 774 lines, issue 16); --progress
+    draws a bar there instead. The figures are stubs that report 50 steps each."""
+    def step_by_step(out, progress=None):
+        for i in range(50):
+            progress(f"stub: step {i}")
+    monkeypatch.setattr(figures, "FIGURES", {name: step_by_step for name in figures.FIGURES})
+    from gearrattle.cli import main
+    assert main(["figure", "all", "--out", str(tmp_path)] + (["--progress"] if asked else [])) == 0
+    cap = capsys.readouterr()
+    assert cap.out.count("figure ") == len(figures.FIGURES)  # one result line per figure, on stdout
+    if asked:
+        assert "figure fig9" in cap.err and "step" in cap.err
+    else:
+        assert cap.err == ""

@@ -296,7 +296,7 @@ def test_precision_is_local_to_the_run(fig17_impact):
 
 def test_cli_simulate_json_shape_and_progress_on_stderr():
     """`gearrattle simulate --json`: the common schema (docs/json.md) — named final state,
-    events_total a count; progress of a long run goes to stderr only; --help explains the verdicts."""
+    events_total a count; progress of a long run is a bar on stderr only (with --progress off a terminal); --help explains the verdicts."""
     import json
     import subprocess
     import sys
@@ -316,7 +316,9 @@ def test_cli_simulate_json_shape_and_progress_on_stderr():
     assert d["attractor"] == "transient" and d["events_total"] == 3150
     assert {"attractor_reason", "classification", "periods"} <= set(d)
     assert d["classification"]["m"] == 20 and d["periods"] == 4500
-    assert "simulate: 4500/4500 periods" in r.stderr
+    assert r.stderr == ""  # not a terminal: no progress (issue 16), unless asked for
+    r = cli("--periods", "4500", "--json", "--progress")
+    assert r.returncode == 0 and "simulate" in r.stderr and "period" in r.stderr and json.loads(r.stdout)
     r = cli("--periods", "50", "--json")  # short: no progress
     assert r.returncode == 0 and r.stderr == "" and json.loads(r.stdout)["periods"] == 50
     h = cli("--help").stdout

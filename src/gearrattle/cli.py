@@ -62,14 +62,20 @@ def _envelope(command, params=None, **fields):
     return envelope(command, params, **fields)
 
 
-def _progress(a, total=None, desc=None):
-    """One tqdm bar on stderr for a long job: shown when stderr is a terminal (after 1 s) or
-    with --progress, never with --json on a terminal-less stderr, never on stdout."""
+def _show_progress(a) -> bool:
+    """The one rule of every command: a progress bar on stderr when it is a terminal or with
+    --progress (not with --quiet), otherwise nothing; never on stdout."""
+    if getattr(a, "quiet", False):
+        return False
+    return bool(getattr(a, "progress", False)) or sys.stderr.isatty()
+
+
+def _progress(a, total=None, desc=None, unit="it"):
+    """One tqdm bar on stderr for a long job, by :func:`_show_progress` (on a terminal after 1 s)."""
     from tqdm import tqdm
     asked = bool(getattr(a, "progress", False))
-    show = asked or sys.stderr.isatty()
-    return tqdm(total=total, desc=desc, file=sys.stderr, disable=not show, delay=0 if asked else 1.0,
-                leave=False, dynamic_ncols=True)
+    return tqdm(total=total, desc=desc, file=sys.stderr, disable=not _show_progress(a), delay=0 if asked else 1.0,
+                leave=False, dynamic_ncols=True, unit=unit)
 
 
 def _warn(params):
@@ -256,7 +262,7 @@ def cmd_loci(a):
             bar.update(1)
         lines = loci(a.family, a.m, a.beta, kappa=a.kappa, exact=a.exact, events=events,
                      progress=progress if a.exact and in_process else None, store=a.store,
-                     bar=not in_process and (a.progress or sys.stderr.isatty()), **kw)
+                     bar=not in_process and _show_progress(a), **kw)
     codim2 = None
     if getattr(a, "codim2", False):  # the points where two of these curves meet (codim2.py)
         from .codim2 import codim2_points

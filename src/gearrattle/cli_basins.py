@@ -74,7 +74,9 @@ def sweep_args(p):
     p.add_argument("--store", metavar="PATH", default=None,
                    help="zarr store (default: gearrattle-<command>-<hash>.zarr here, named by the sweep's definition)")
     executor_options(p, "chunks of grid rows")
-    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--progress", action="store_true",
+                   help="a progress bar on stderr even when it is not a terminal (default: on a terminal only)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, even on a terminal")
 
 
 def params_of(a):
@@ -113,14 +115,14 @@ def decided_by(how) -> dict:
 
 def run(a) -> int:
     from .census import basins
-    from .cli import _envelope, _json_out
+    from .cli import _envelope, _json_out, _show_progress
     from .cli_args import executor_kw
     from .cli_simulate import _check_destination
     p, r = params_of(a)
     if a.plot:
         _check_destination(a.plot)
     res = basins(p, a.grid, a.y_range, a.v_range, t0=a.t0, r=r, store=a.store, periods=a.periods,
-                 m_max=a.m_max, progress=not a.quiet, backend=a.backend, **executor_kw(a))
+                 m_max=a.m_max, progress=_show_progress(a), backend=a.backend, **executor_kw(a))
     if a.plot:
         plot(a.plot, res, p, r)
     head = {**p.as_dict(), **({"r": r} if a.r is not None else {})}

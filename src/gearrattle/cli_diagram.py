@@ -103,7 +103,7 @@ def _figure_path(a, store):
 
 
 def run(a) -> int:
-    from .cli import _envelope, _json_out
+    from .cli import _envelope, _json_out, _show_progress
     from .cli_args import executor_kw, fmt
     from .diagram import run_sweep
     from .params import Params
@@ -121,7 +121,7 @@ def run(a) -> int:
     res = run_sweep(p, a.param, a.lo, a.hi, a.steps, r=r, both_ways=a.both_ways, starts=_starts(a), t0=a.t0,
                     settle=a.settle, extend=a.extend, samples=a.samples, m_max=a.m_max, rtol=a.rtol,
                     families=a.families, digits=a.digits, max_steps=a.max_steps, store=a.store, chunk=a.chunk,
-                    progress=a.progress or sys.stderr.isatty(), branches=not a.no_branches, **ex)
+                    progress=_show_progress(a), branches=not a.no_branches, **ex)
     figure = _figure_path(a, res["store"])
     plot(figure, res, p, a.param)
     head = {**p.as_dict(), **({"r": r} if a.r is not None else {})}

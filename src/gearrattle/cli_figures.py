@@ -18,6 +18,8 @@ def add_parser(sub):
                        "coexisting orbits simulated from the analytic ones. Writes NAME.png and NAME.pdf.")
     p.add_argument("name", choices=NAMES + ("all",))
     p.add_argument("--out", default="figures", help="output folder, created if missing (default ./figures)")
+    p.add_argument("--progress", action="store_true", help="a progress bar on stderr even when it is not a terminal "
+                   "(default: a bar on a terminal only)")
     p.set_defaults(func=run)
 
 
@@ -58,14 +60,20 @@ def run(a) -> int:
     from .errors import GearRattleError
     names = list(NAMES) if a.name == "all" else [a.name]
     check_out(a.out, names)  # before computing: a bad destination fails in no time
+    from .cli import _progress
     from .figures import FIGURES
-    progress = lambda msg: print(msg, file=sys.stderr, flush=True)
     for name in names:
         t = time.perf_counter()
-        try:
-            FIGURES[name](a.out, progress=progress)
-        except GearRattleError as exc:
-            print(f"figure {name}: skipped: {exc}", file=sys.stderr)
-            continue
+        # One bar per figure (its steps: exact points, simulations); nothing off a terminal.
+        with _progress(a, desc=f"figure {name}", unit="step") as bar:
+            def progress(msg):
+                bar.set_postfix_str(msg.split(": ", 1)[-1], refresh=False)
+                bar.update(1)
+            try:
+                FIGURES[name](a.out, progress=progress)
+            except GearRattleError as exc:
+                bar.close()
+                print(f"figure {name}: skipped: {exc}", file=sys.stderr)
+                continue
         print(f"figure {name}: {a.out}/{name}.png, .pdf ({time.perf_counter() - t:.1f} s)")
     return 0

@@ -9,7 +9,7 @@ import sys
 from .errors import GearRattleError
 from .params import FIG17
 
-# Runs longer than this report progress to stderr (about once a second).
+# Runs longer than this show a progress bar (on a terminal, or with --progress).
 _PROGRESS_PERIODS = 2000
 # --plot draws at most this many periods (without --settle: the whole run, so longer runs
 # are refused before computing) from at most _PLOT_POINTS samples plus the events.
@@ -39,8 +39,8 @@ no longer "transient" (the simulator does ~1e5 periods/s; the Fig. 17 start sett
 on P(20,7,0) after about 5.2e5 periods, in the PWL and the impacting model).
 
 Long runs go in chunks, each restarted from the previous chunk's exact final state;
-they report progress to stderr about once a second (never on stdout, so --json output
-stays clean). --json has the fields of earlier versions plus attractor_reason,
+they show a progress bar on stderr when it is a terminal or with --progress, and
+write nothing there otherwise (never on stdout, so --json output stays clean). --json has the fields of earlier versions plus attractor_reason,
 classification (period, counts, residual, decay rate, periods still needed), periods
 and, with --settle, settled."""
 
@@ -89,7 +89,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--refine", action="store_true",
                    help="refine the periodic attractor P(m,n+,n-) into the exact orbit (the events of the "
                         "last m periods seed the engine of `gearrattle orbit`); --json adds an \"orbit\" object")
-    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.add_argument("--progress", action="store_true",
+                   help="a progress bar on stderr even when it is not a terminal (default: on a terminal only)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, even on a terminal")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=run)
     return p
@@ -189,7 +191,8 @@ def run(args) -> int:
         periods = args.periods
         long_run = args.settle or (periods is not None and periods > _PROGRESS_PERIODS)
         progress = None
-        if long_run and not args.quiet:
+        from .cli import _show_progress
+        if long_run and _show_progress(args):
             progress = _progress_sink()
         res = simulate_long(**kw, periods=periods, settle=args.settle,
                             keep=bool(args.plot) and not args.settle, progress=progress,
@@ -265,10 +268,7 @@ def _refine(tr, r):
 
 
 def _progress_sink():
-    """Where a long run's progress goes: one tqdm bar when stderr is a terminal, else the
-    once-a-second lines (logs keep them; stdout never gets any)."""
-    if not sys.stderr.isatty():
-        return lambda line: print(line, file=sys.stderr, flush=True)
+    """Where a long run's progress goes: one tqdm bar on stderr (stdout never gets any)."""
     import re
 
     from tqdm import tqdm
@@ -278,7 +278,6 @@ def _progress_sink():
         nonlocal bar
         mt = re.match(r"simulate: ([0-9.e+-]+)/([0-9.e+-]+) periods, (.*)", line)
         if not mt:
-            print(line, file=sys.stderr, flush=True)
             return
         done, total = float(mt.group(1)), float(mt.group(2))
         if bar is None:
