@@ -1,6 +1,8 @@
 """Every command's --json follows the one schema of docs/json.md (gearrattle.schema)."""
 
 import json
+import re
+from pathlib import Path
 
 import pytest
 
@@ -51,6 +53,57 @@ def json_commands():
     return sorted(k for k, p in sub.choices.items() if any("--json" in a.option_strings for a in p._actions))
 
 
+def _doc_words() -> set:
+    """The names docs/json.md gives: quoted keys in its JSON examples, words in its code spans."""
+    doc = (Path(__file__).parents[1] / "docs" / "json.md").read_text()
+    blocks = re.findall(r"```[a-z]*\n(.*?)```", doc, re.S)
+    prose = re.sub(r"```[a-z]*\n.*?```", "", doc, flags=re.S)
+    spans = re.findall(r"`([^`\n]+)`", prose)
+    return set(re.findall(r'"([^"]+)"', "\n".join(blocks))) | {w for s in spans for w in re.findall(r"\w+", s)}
+
+
+DOC_WORDS = _doc_words()
+
+
+def fields(obj, spec, path="$"):
+    """(path, key) of every key of ``obj`` that names a field — one the schema names, or any
+    key under a part the schema leaves open (object, dict) — not the keys that are data (a
+    schema's "*" with a typed value: labels, unknowns' names, event kinds)."""
+    if isinstance(spec, schema.Null):
+        spec = spec.spec
+    if isinstance(obj, list):
+        for x in obj:
+            yield from fields(x, spec[0] if isinstance(spec, list) else object, f"{path}[]")
+        return
+    if not isinstance(obj, dict):
+        return
+    open_ = not isinstance(spec, dict)
+    named = {} if open_ else {k.rstrip("?"): v for k, v in spec.items() if k != "*"}
+    star = object if open_ else spec.get("*")
+    for k, v in obj.items():
+        if k in named:
+            yield path, k
+            yield from fields(v, named[k], f"{path}.{k}")
+        elif star is object or star is dict:
+            yield path, k
+            yield from fields(v, object, f"{path}.{k}")
+        else:
+            yield from fields(v, star, f"{path}.*")
+
+
+def test_fields_walks_what_it_should():
+    """The walk names open objects' keys and skips data keys, so an undocumented field is found."""
+    spec = {"a": {"*": int}, "b": dict}
+    got = set(fields({"a": {"label1": 1}, "b": {"c": [{"d": 1}]}}, spec))
+    assert got == {("$", "a"), ("$", "b"), ("$.b", "c"), ("$.b.c[]", "d")}
+    assert "orbit_exact" in DOC_WORDS and "label1" not in DOC_WORDS
+
+
+def run_text(capsys, argv, tmp_path):
+    assert cli.main([a.replace("TMP", str(tmp_path)) for a in argv] + ["--json"]) == 0, argv
+    return capsys.readouterr().out
+
+
 def run_json(capsys, argv):
     assert cli.main(argv + ["--json"]) == 0, argv
     out = capsys.readouterr().out
@@ -63,12 +116,17 @@ def test_every_json_command_is_covered():
 
 @pytest.mark.parametrize("argv", [a for cases in CASES.values() for a in cases], ids=lambda a: " ".join(a[:3]))
 def test_command_follows_the_schema(capsys, tmp_path, argv):
-    d = run_json(capsys, [a.replace("TMP", str(tmp_path)) for a in argv])
+    text = run_text(capsys, argv, tmp_path)
+    d = json.loads(text)
     if argv[0] == "design" and "command" not in d:
         pytest.xfail("design is not yet on the common envelope (cli._envelope)")
     assert d["command"] == argv[0]
     errs = schema.validate(d)
     assert not errs, "\n".join(errs[:20])
+    missing = sorted({f"{path}.{key}" for path, key in fields(d, schema.command_schema(d["command"]))
+                      if key not in DOC_WORDS})
+    assert not missing, f"keys written by {argv[0]} that docs/json.md does not name: {missing}"
+    assert text == schema.dumps(d) + "\n"  # one layout (schema.dumps): indent, plain UTF-8
     text = json.dumps(d)
     assert "NaN" not in text and "Infinity" not in text
     kappa = d["params"]["kappa"]

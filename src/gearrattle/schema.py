@@ -154,7 +154,10 @@ COMMANDS = {
     "design": {"silent": SILENT, "orbits": [ORBIT], "census": Null(DESIGN_CENSUS),
                "rattle": OneOf("yes", "transient", "possible", "not seen", "not run"), "verdict": str, "*": object},
     "compare": {"family": str, "period": int, "rows": [{"period": int, "phase": str, "pwl": Null(ORBIT),
-                                                       "impact": Null(ORBIT), "differences?": dict}],
+                                                       "impact": Null(ORBIT),
+                                                       # keyed by the difference, as written: data
+                                                       "differences?": {"*": {"value": Null(NUMBER),
+                                                                              "predicted": str}}}],
                 "note?": str},
     "errata": {"summary": {"*": int}, "rows": [{"equation": str, "printed": str, "derived": str,
                                                "evidence": str, "verdict": str, "kind": str,
