@@ -1,6 +1,7 @@
 """The command line: defaults run, --json parses, every bad input exits 2 with one clear line."""
 
 import json
+import re
 import subprocess
 import sys
 
@@ -77,8 +78,63 @@ def test_bad_input_exits_2_without_traceback(args, needle):
 def test_help_teaches():
     r = run("--help")
     assert r.returncode == 0 and "y'' + δy' + 2B(y, β, κ)" in r.stdout
-    for cmd in ("orbits", "locate", "loci", "check", "design", "errata", "silent"):
+    for cmd in _commands():  # read from the parser: a new command is checked too
         assert cmd in r.stdout
+
+
+# A reference to the code instead of to the model: a module file, a call, a dotted module name.
+_INTERNAL = re.compile(r"\b\w+\.py\b|\b\w+\(\)|\b(?:census|engine|simulation|kernel|certify|executor|store|"
+                       r"diagram|continuation|loci|codim2|admissibility|orbits|families|params|schema|design|"
+                       r"attractor|locate|cli\w*)\.[a-z_]\w*")
+
+
+def _options():
+    """(command, option, action) of every option of every command, as the parser has them."""
+    import argparse
+    for name, p in sorted(_commands().items()):
+        in_required_group = {id(a) for g in p._mutually_exclusive_groups if g.required for a in g._group_actions}
+        for act in p._actions:
+            if isinstance(act, (argparse._HelpAction, argparse._VersionAction)) or act.help == argparse.SUPPRESS:
+                continue
+            yield name, "/".join(act.option_strings) or act.dest, act, id(act) in in_required_group
+
+
+def test_every_option_has_help_and_its_default():
+    """Every option of every command (read from the parser) says what it is, and what happens
+    without it: its default ('default …', or 'omit …' for an option whose absence picks the
+    model) — not needed for flags, required options and positionals. No help text refers to
+    the code (module files, functions) instead of the model."""
+    import argparse
+    missing, undefaulted, internal = [], [], []
+    options = list(_options())
+    assert len(options) > 100
+    for name, opt, act, in_required_group in options:
+        h = act.help or ""
+        if not h.strip():
+            missing.append(f"{name} {opt}")
+        flag = isinstance(act, (argparse._StoreTrueAction, argparse._StoreFalseAction, argparse._StoreConstAction))
+        if not (flag or act.required or in_required_group or not act.option_strings) \
+                and not re.search(r"\bdefault\b|\bomit\b", h, re.IGNORECASE):
+            undefaulted.append(f"{name} {opt} (default {act.default!r})")
+        if _INTERNAL.search(h):
+            internal.append(f"{name} {opt}: {_INTERNAL.search(h).group(0)}")
+    for name, p in _commands().items():
+        for text in (p.description or "", p.epilog or ""):
+            if _INTERNAL.search(text):
+                internal.append(f"{name} description: {_INTERNAL.search(text).group(0)}")
+    assert not missing, f"options without help: {missing}"
+    assert not undefaulted, f"options whose help does not give the default: {undefaulted}"
+    assert not internal, f"help texts naming code: {internal}"
+
+
+def test_no_command_claims_json_it_lacks():
+    """The top-level help says which commands take --json; each one that does has it."""
+    import argparse
+    text = run("--help").stdout
+    without = sorted(n for n, p in _commands().items()
+                     if not any("--json" in a.option_strings for a in p._actions if isinstance(a, argparse.Action)))
+    assert without == ["figure"]
+    assert "but\n`figure` takes --json" in text or "but `figure` takes --json" in text
 
 
 def test_errata_lists_the_typos():

@@ -3,8 +3,8 @@
     y'' + δy' + 2B(y, β, κ) = 4πδ + ε cos 2πt
 
 δ: damping, ε: eccentricity forcing, β: half the backlash, κ: mesh stiffness (omit
---kappa for the impacting model, κ → ∞ with restitution 1). Every command takes
---json for scripts (one schema for all: docs/json.md). Defaults are the paper's Fig. 17
+--kappa for the impacting model, κ → ∞ with restitution 1). Every command but
+`figure` takes --json for scripts (one schema for all: docs/json.md). Defaults are the paper's Fig. 17
 parameters (δ = 5e-5, ε = 1e-4, β = 6e-4, κ = 1e8 where a stiffness is wanted).
 All quantities are non-dimensional (eq. 13): t in forcing periods, y the relative
 rotation with walls at ±β, speeds dy/dt. `orbits` defaults to the impacting model,
@@ -36,6 +36,20 @@ def _param(name):
 #: The family a command looks at unless told: the paper's first (section 6). A default, as
 #: data; every family the manifests name is accepted (:func:`_family`).
 DEFAULT_FAMILY = "P10"
+
+
+def _family_options(p, phases=True):
+    """--family, --m (and --phase) of the commands that look at one family's period-m orbits."""
+    p.add_argument("--family", type=_family, default=DEFAULT_FAMILY,
+                   help=f"the orbit family: P10 = P(m,1,0), P11 = P(m,1,1) (default {DEFAULT_FAMILY})")
+    p.add_argument("--m", type=_whole("--m", 1, 64), default=1, help="the period m, 1..64 (default 1)")
+    if phases:
+        p.add_argument("--phase", choices=("in", "out"), default="out",
+                       help="the in-phase or out-of-phase orbit of the type (default out)")
+
+
+def _json_option(p):
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
 
 
 def _family(text):
@@ -484,14 +498,14 @@ def build_parser():
 
     p = sub.add_parser("silent", help="does the permanent-contact (silent) solution exist? eqs. (22)-(23)")
     model_options(p, need_beta=False)
-    p.add_argument("--json", action="store_true")
+    _json_option(p)
     p.set_defaults(func=cmd_silent)
 
     p = sub.add_parser("orbits", help="rattling P(m,1,0)/P(m,1,1) orbits at given parameters",
                        description=_ORBITS_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     model_options(p)
     p.add_argument("--m-max", type=_whole("--m-max", 1, 64), default=4, help="largest period m (1..64, default 4)")
-    p.add_argument("--family", type=_family, default=None, help="P10 or P11 (default: all)")
+    p.add_argument("--family", type=_family, default=None, help="P10 = P(m,1,0) or P11 = P(m,1,1) (default: both)")
     p.add_argument("--exact", action="store_true",
                    help="accepted for compatibility: the values printed are always the exact roots")
     p.add_argument("--digits", type=_whole("--digits", 15, 1000), default=None,
@@ -513,18 +527,19 @@ def build_parser():
                        "line has v₂ < 0). Every point's orbit is verified a posteriori (impact velocities "
                        "> 0, correct itinerary, no extra boundary crossing); a point whose orbit fails is "
                        "rejected with the reason (exit 2).")
-    p.add_argument("--family", type=_family, default=DEFAULT_FAMILY)
-    p.add_argument("--m", type=_whole("--m", 1, 64), default=1)
-    p.add_argument("--phase", choices=("in", "out"), default="out")
+    _family_options(p)
     p.add_argument("--event", choices=("fold", "graze", "pd", "plus1"), default="fold",
                    help="fold, graze, pd or plus1 (default fold)")
-    for name in ("delta", "eps", "beta"):
-        p.add_argument(f"--{name}", type=_param(f"--{name}"), default=None)
-    p.add_argument("--kappa", type=_param("--kappa"), default=None, help="contact stiffness: PWL model")
+    for name, what in (("delta", "damping δ"), ("eps", "forcing ε"), ("beta", "half-backlash β")):
+        p.add_argument(f"--{name}", type=_param(f"--{name}"), default=None,
+                       help=f"{what} > 0; give two of --delta, --eps, --beta (default: the one solved for)")
+    p.add_argument("--kappa", type=_param("--kappa"), default=None,
+                   help="contact stiffness κ > δ²/8: the PWL model (default: none, the impacting model)")
     restitution_option(p, "; fold, graze, pd: solved on the engine's augmented system from the r = 1 line's seed")
-    p.add_argument("--digits", type=_whole("--digits", 15, 500), default=30)
+    p.add_argument("--digits", type=_whole("--digits", 15, 500), default=30,
+                   help="digits of the exact solve and of the printed value, 15..500 (default 30)")
     certify_options(p, "the point", "an enclosure of the parameter (Krawczyk on the augmented system) and the orbit there")
-    p.add_argument("--json", action="store_true")
+    _json_option(p)
     p.set_defaults(func=cmd_locate)
 
     p = sub.add_parser("loci", help="fold, grazing, period-doubling and +1 lines in the (ε, 4πδ−ε) plane",
@@ -532,10 +547,11 @@ def build_parser():
                        "(133)-(136), period doubling (142)-(145), +1 (146)-(149)); --exact adds exact points "
                        "along each line, drops those whose orbit fails the a-posteriori check and reports "
                        "how many were rejected or not solved, and why.")
-    p.add_argument("--family", type=_family, default=DEFAULT_FAMILY)
-    p.add_argument("--m", type=_whole("--m", 1, 64), default=1)
-    p.add_argument("--beta", type=_param("--beta"), default=FIG17["beta"])
-    p.add_argument("--kappa", type=_param("--kappa"), default=None)
+    _family_options(p, phases=False)
+    p.add_argument("--beta", type=_param("--beta"), default=FIG17["beta"],
+                   help=f"half-backlash β > 0 (default {FIG17['beta']:g})")
+    p.add_argument("--kappa", type=_param("--kappa"), default=None,
+                   help="contact stiffness κ > δ²/8: the PWL model (default: none, the impacting model)")
     p.add_argument("--exact", action="store_true",
                    help="also solve the exact conditions along each line (verified points only)")
     p.add_argument("--codim2", action="store_true",
@@ -549,7 +565,7 @@ def build_parser():
     # The exact sweep (one task per exact line) on the executor of every sweep (executor.py).
     p.add_argument("--store", metavar="PATH", default=None,
                    help="with --exact: write each exact line to this zarr store as it completes; the same "
-                        "command again computes only the lines not yet there")
+                        "command again computes only the lines not yet there (default: no store)")
     executor_options(p, "exact lines")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
@@ -569,25 +585,25 @@ def build_parser():
                               "  gearrattle check --family P11 --m 1 --phase in --eps1 3 --beta1 2\n"
                               "  gearrattle check --family P11 --m 1 --phase in --eps2 2000 --beta1 2 --kappa1 10",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--family", type=_family, default=DEFAULT_FAMILY)
-    p.add_argument("--m", type=_whole("--m", 1, 64), default=1)
-    p.add_argument("--phase", choices=("in", "out"), default="out")
+    _family_options(p)
     g = p.add_mutually_exclusive_group()  # one scaling of ε: --eps1 and --eps2 are refused together
     g.add_argument("--eps1", type=_param("--eps1"), default=2.0, help="ε = eps1·δ (default 2)")
     p.add_argument("--beta1", type=_param("--beta1"), default=12.0, help="β = beta1·δ (default 12)")
-    p.add_argument("--kappa1", type=_param("--kappa1"), default=None, help="κ = kappa1/δ² (PWL model)")
+    p.add_argument("--kappa1", type=_param("--kappa1"), default=None,
+                   help="κ = kappa1/δ²: the PWL model (default: none, the impacting model)")
     g.add_argument("--eps2", type=_param("--eps2"), default=None,
-                   help="ε = eps2·δ² instead of eps1·δ: the fold scaling (137), P11 only")
-    p.add_argument("--deltas", type=_param("--deltas"), nargs="+", default=None, help="δ values (≥ 3)")
-    p.add_argument("--digits", type=_whole("--digits", 20, 500), default=40)
-    p.add_argument("--json", action="store_true")
+                   help="ε = eps2·δ² instead of eps1·δ: the fold scaling (137), P11 only (default: not used)")
+    p.add_argument("--deltas", type=_param("--deltas"), nargs="+", default=None,
+                   help="δ values, at least 3 (default 4e-3 2e-3 1e-3 5e-4 2.5e-4)")
+    p.add_argument("--digits", type=_whole("--digits", 20, 500), default=40,
+                   help="digits of the exact solves, 20..500 (default 40)")
+    _json_option(p)
     p.set_defaults(func=cmd_check)
 
     p = sub.add_parser("compare", help="PWL and impacting orbits side by side, with predicted differences")
-    p.add_argument("--family", type=_family, default=DEFAULT_FAMILY)
-    p.add_argument("--m", type=_whole("--m", 1, 64), default=1)
+    _family_options(p, phases=False)
     model_options(p, kappa_default=FIG17["kappa"])
-    p.add_argument("--json", action="store_true")
+    _json_option(p)
     p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser("errata", help="the paper's printed formulas set against the derivation",

@@ -115,7 +115,9 @@ class VersionAction(argparse.Action):
         super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
 
     def __call__(self, parser, namespace, values, option_string=None):
-        parser.exit(0, f"{parser.prog} {version()}\n")
+        import sys
+        print(f"{parser.prog} {version()}", file=sys.stdout)  # on stdout, as argparse's own
+        parser.exit(0)
 
 
 def version() -> str:
@@ -160,9 +162,11 @@ def strobe_start_options(p, *, required: bool):
     from .cli_limits import M_MAX_MAX
     from .params import T0_MAX, T0_WHY
     p.add_argument("--period", type=whole("--period", 1, M_MAX_MAX), required=required, default=None,
-                   help=f"period N of the orbit in forcing periods, 1..{M_MAX_MAX}")
+                   help=f"period N of the orbit in forcing periods, 1..{M_MAX_MAX}"
+                        + ("" if required else " (default: none; or --seed-orbit)"))
     p.add_argument("--state", type=number("--state", -HUGE, strict=False, hi=HUGE), nargs=2, required=required,
-                   default=None, metavar=("Y", "V"), help="the strobe state (y, y') at t0 on the orbit")
+                   default=None, metavar=("Y", "V"),
+                   help="the strobe state (y, y') at t0 on the orbit" + ("" if required else " (default: none)"))
     p.add_argument("--t0", type=number("--t0", -T0_MAX, strict=False, hi=T0_MAX, why=T0_WHY), default=0.0,
                    help="the strobe time of --state, in [-1e7, 1e7] (default 0)")
 
@@ -183,7 +187,8 @@ def executor_options(p, what: str = "chunks"):
     g.add_argument("--workers", type=whole("--workers", 1, 1024), default=1,
                    help=f"{what} on N local processes (1..1024; default 1: in-process); the output is identical")
     g.add_argument("--scheduler", metavar="ADDR", default=None,
-                   help=f"{what} on a Dask scheduler tcp://HOST:PORT, or 'local' for a local cluster")
+                   help=f"{what} on a Dask scheduler tcp://HOST:PORT, or 'local' for a local cluster "
+                        "(default: none, --workers)")
     p.add_argument("--local-workers", type=whole("--local-workers", 1, 1024), default=2,
                    help="workers of the --scheduler local cluster (1..1024, default 2)")
 

@@ -14,7 +14,7 @@ Basins of attraction of eq. (14) at phase t0: every start of an NY x NV grid ove
 silent, a periodic orbit (refined exactly by the engine of `gearrattle orbit`, once
 per distinct attractor, with its type and multipliers; a start is labelled early
 once it enters the orbit's contraction neighbourhood, whose remainder constant is
-sampled, not proven: see census.py), chaotic (largest Lyapunov exponent from flow
+sampled where it is not proven), chaotic (largest Lyapunov exponent from flow
 Jacobians and saltation matrices, more than three standard errors above 0), or
 undecided (budget --periods used up). The starts are advanced by the compiled event
 kernel, 8 periods per call (--backend). A census of a 12 x 12 subgrid first finds
@@ -44,7 +44,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--backend", choices=("kernel", "python"), default=None,
                    help="simulation back end of the census: the compiled event kernel, many periods per call "
                         "(default when numba is installed), or the same kernel interpreted (python)")
-    p.add_argument("--plot", metavar="FILE", default=None, help="write the basin map (one colour per attractor)")
+    p.add_argument("--plot", metavar="FILE", default=None, help="write the basin map (one colour per attractor; default: no plot)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
     p.set_defaults(func=run)
     return p
@@ -56,7 +56,8 @@ def model_args(p):
     from .params import T0_MAX, T0_WHY
     p.add_argument("--delta", type=number("--delta", hi=HUGE), required=True, help="damping δ > 0")
     p.add_argument("--eps", type=number("--eps", hi=HUGE), required=True, help="forcing ε > 0")
-    p.add_argument("--beta", type=number("--beta", hi=HUGE), default=FIG17["beta"], help="half backlash β > 0")
+    p.add_argument("--beta", type=number("--beta", hi=HUGE), default=FIG17["beta"],
+                   help=f"half backlash β > 0 (default {FIG17['beta']:g})")
     p.add_argument("--kappa", type=number("--kappa", hi=HUGE, inf_ok=True), default=math.inf,
                    help="contact stiffness κ > δ²/8: the PWL model; 'inf' (default) the impacting model")
     p.add_argument("--r", type=number("--r", 0, hi=1), default=None,

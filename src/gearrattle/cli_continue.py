@@ -49,7 +49,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     restitution_option(p)
     strobe_start_options(p, required=False)  # or --seed-orbit
     p.add_argument("--seed-orbit", metavar="ORBIT", default=None,
-                   help="start on a family orbit instead of --state: 'P(1,1,0) out', 'P(2,1,1) in'")
+                   help="start on a family orbit instead of --state: 'P(1,1,0) out', 'P(2,1,1) in' "
+                        "(default: none, --period and --state)")
     p.add_argument("--param", choices=PARAMETERS, required=True, help="the parameter to continue in")
     p.add_argument("--to", type=number("--to", hi=HUGE), required=True, help="its target value (> 0; r ≤ 1)")
     p.add_argument("--switch", action="store_true",
@@ -64,14 +65,18 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--digits", type=whole("--digits", 15, 200), default=30,
                    help="digits of every point and event, 15..200 (default 30)")
     p.add_argument("--curve", choices=KINDS, default=None,
-                   help="continue the branch's first event of this kind in (--param, --param2)")
-    p.add_argument("--param2", choices=PARAMETERS, default=None, help="the second parameter of --curve")
-    p.add_argument("--to2", type=number("--to2", hi=HUGE), default=None, help="the target of --param2")
+                   help="continue the branch's first event of this kind in (--param, --param2) "
+                        "(default: none, one parameter)")
+    p.add_argument("--param2", choices=PARAMETERS, default=None,
+                   help="the second parameter of --curve (required with it; default none)")
+    p.add_argument("--to2", type=number("--to2", hi=HUGE), default=None,
+                   help="the target of --param2 (required with --curve; default none)")
     p.add_argument("--progress", action="store_true", help="a progress bar on stderr")
     certify_options(p, "every branch point and every event", "a unique root in a box, admissibility, stability; "
                     "at an event an enclosure of the parameter")
     p.add_argument("--certify-every", type=whole("--certify-every", 1, 100_000), default=1, metavar="K",
-                   help="with --certify: prove every K-th branch point only (and the last; events always)")
+                   help="with --certify: prove every K-th branch point only (and the last; events always; "
+                        "default 1: every point)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
     p.set_defaults(func=run)
     return p

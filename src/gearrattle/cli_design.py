@@ -22,9 +22,9 @@ eq. (14) by eqs. (2)-(3), (9), (13) (identical shafts, equal pitch radii r):
 
 Then: does the silent (permanent-contact) solution exist (eq. 22); which stable rattling
 orbits P(m,1,0)/P(m,1,1) with m <= --m-max exist (exact, verified: what those two families
-contain, nothing more); and the answer, from the ATTRACTOR CENSUS (census.py) of --starts
+contain, nothing more); and the answer, from the ATTRACTOR CENSUS of --starts
 seeded random starts at t = 0 over y in [-β, β] x |y'| <= 4πδ + 2ε/π (the largest speed
-impulse the drive and the eccentric forcing give in one revolution, design.py): the
+impulse the drive and the eccentric forcing give in one revolution): the
 fraction that ends silent, that rattles
 (in which motion: orbit type, multipliers, impact speed, impact frequency; chaotic rattle
 with its largest Lyapunov exponent) and that is undecided after --periods (still
@@ -98,7 +98,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="forcing amplitude ε = ε₃ as eq. (11) prints it, instead of ε = 4π²ε₃ derived from eq. (10)")
     p.add_argument("--m-max", type=whole("--m-max", 1, 64), default=4,
                    help="largest period m of the analytic P(m,1,0)/P(m,1,1) search (default 4)")
-    c = p.add_argument_group("the census (census.py)")
+    c = p.add_argument_group("the census")
     c.add_argument("--starts", type=whole("--starts", 1, 100000), default=64,
                    help="seeded random starts (1..100000, default 64)")
     c.add_argument("--seed", type=whole("--seed", 0, 2**63 - 1), default=0, help="seed of the draws (default 0)")
@@ -114,7 +114,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     c.add_argument("--no-census", "--no-sample", dest="no_census", action="store_true",
                    help="skip the census (then design does not say whether the gears rattle)")
     p.add_argument("--progress", action="store_true", help="show progress bars even when stderr is not a terminal")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
     for old in _OLD:
         p.add_argument(old, nargs="?", action=_Refuse, help=argparse.SUPPRESS)
     p.set_defaults(func=run)

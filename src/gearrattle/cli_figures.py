@@ -16,7 +16,7 @@ def add_parser(sub):
                        description="Figures from the runtime's own data: two-parameter diagrams with exact "
                        "loci over asymptotic lines, the stable-orbit count of Fig. 15, and Fig. 17's "
                        "coexisting orbits simulated from the analytic ones. Writes NAME.png and NAME.pdf.")
-    p.add_argument("name", choices=NAMES + ("all",))
+    p.add_argument("name", choices=NAMES + ("all",), help="the figure to draw, or all of them")
     p.add_argument("--out", default="figures", help="output folder, created if missing (default ./figures)")
     p.add_argument("--progress", action="store_true", help="a progress bar on stderr even when it is not a terminal "
                    "(default: a bar on a terminal only)")

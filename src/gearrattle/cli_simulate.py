@@ -54,10 +54,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "simulate",
         help="integrate eq. (14) exactly, leg by leg, and classify the attractor",
         description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--delta", type=number("--delta", hi=HUGE), default=FIG17["delta"], help="damping δ > 0 (eq. 13)")
+    p.add_argument("--delta", type=number("--delta", hi=HUGE), default=FIG17["delta"],
+                   help=f"damping δ > 0 (eq. 13; default {FIG17['delta']:g})")
     p.add_argument("--eps", type=number("--eps", 0, strict=False, hi=HUGE), default=FIG17["eps"],
-                   help="forcing amplitude ε ≥ 0")
-    p.add_argument("--beta", type=number("--beta", hi=HUGE), default=FIG17["beta"], help="half backlash β > 0")
+                   help=f"forcing amplitude ε ≥ 0 (default {FIG17['eps']:g})")
+    p.add_argument("--beta", type=number("--beta", hi=HUGE), default=FIG17["beta"],
+                   help=f"half backlash β > 0 (default {FIG17['beta']:g})")
     p.add_argument("--kappa", type=number("--kappa", hi=HUGE, inf_ok=True), default=FIG17["kappa"],
                    help="contact stiffness κ > δ²/8 (eq. 13): the PWL model, the default here (κ = 1e8); "
                         "'inf' selects the impacting model")
@@ -82,10 +84,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--seed-orbit", metavar="ORBIT", default=None,
                    help="start on an analytic orbit instead of --y0/--v0/--t0: 'P(2,1,0) out', "
                         "'P(1,1,1) in' (exact solution of its gluing equations) or 'silent' (the "
-                        "permanent-contact sinusoid)")
+                        "permanent-contact sinusoid) (default: none)")
     p.add_argument("--plot", metavar="FILE", default=None,
                    help=f"write a PNG of y(t)/β (the whole run, at most {_PLOT_PERIODS:g} periods; "
-                        "with --settle: the last chunk only)")
+                        "with --settle: the last chunk only; default: no plot)")
     p.add_argument("--refine", action="store_true",
                    help="refine the periodic attractor P(m,n+,n-) into the exact orbit (the events of the "
                         "last m periods seed the engine of `gearrattle orbit`); --json adds an \"orbit\" object")
