@@ -189,3 +189,42 @@ def test_parser_limits_are_the_engines():
     assert cli_limits.CONTINUATION_PARAMETERS == continuation.PARAMETERS
     assert cli_limits.CONTINUATION_KINDS == continuation.KINDS
     assert cli_limits.DIAGRAM_PARAMETERS == diagram.PARAMETERS
+
+
+def test_loci_failure_causes_read_as_words():
+    """loci --exact counts failures by cause with the numbers taken out; the text it prints is
+    that cause, so a value becomes "…", not a symbol of ours ("eps = #: eps must be …" was
+    printed, issue 16), and a nested detail such as np.float64(…) goes whole."""
+    from gearrattle.loci import _cause
+    msg = ("the exact fold conditions (gluing equations of P(1,1,0) and a multiplier +1, on the engine's "
+           "unknowns) have no root near the asymptotic seed eps = 1.2e-05: the solver's iterate left the "
+           "parameters' range (eps must be a finite number > 0 (got np.float64(-3e-06))); the point may be "
+           "outside the asymptotic regime")
+    got = _cause(msg)
+    assert "#" not in got and "eps = …:" in got and "np.float64" not in got and " ;" not in got
+    assert "P(1,1,0)" in got and "+1" in got  # orbit labels and small integers are words
+    assert _cause(msg.replace("1.2e-05", "3.4e-06")) == got  # one cause, whatever the values
+
+
+def test_attractors_of_one_type_are_named_apart():
+    """Two P(1,1,1) attractors are "a" and "b" with what differs (their strobe y'), printed to
+    the digits that tell them apart; a lone type keeps its name (issue 16)."""
+    from gearrattle.cli_basins import names_apart
+    atts = [{"type": "P(1,1,1)", "orbit": {"strobe": [1e-3, -3.6612e-3]}},
+            {"type": "silent"},
+            {"type": "P(1,1,1)", "orbit": {"strobe": [1e-3, 3.6612e-3]}}]
+    labels, own, differs = names_apart(["P(1,1,1)", "silent", "P(1,1,1)/2"], atts)
+    assert labels == ["P(1,1,1) a", "silent", "P(1,1,1) b"]
+    assert differs == {"P(1,1,1)": "P(1,1,1) a/b: strobe y' = -3.66e-03 / +3.66e-03"}
+    assert own["P(1,1,1) b"] == "strobe y' = +3.66e-03"
+    close = [{"type": "P(2,2,0)", "orbit": {"strobe": [5e-4, 1.23456e-3]}},
+             {"type": "P(2,2,0)", "orbit": {"strobe": [5e-4, 1.23457e-3]}}]
+    a, b = names_apart(["P(2,2,0)", "P(2,2,0)/2"], close)[1].values()
+    assert a != b and a.startswith("strobe y' = +1.2345")
+
+
+@pytest.mark.parametrize("x,want", [(0.5, "0.5"), (0.99996, "1 − 4.000e-05"), (0.9999999, "1 − 1.000e-07"),
+                                    (1.0, "1"), (1.00002, "1 + 2.000e-05"), (0.98, "0.98")])
+def test_a_modulus_below_one_never_prints_as_one(x, want):
+    from gearrattle.cli import _modulus
+    assert _modulus(x) == want

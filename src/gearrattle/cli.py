@@ -97,6 +97,16 @@ def _warn(params):
         print(f"warning: {w}", file=sys.stderr)
 
 
+def _modulus(x) -> str:
+    """|λ| to enough digits that its side of 1 shows: near 1 as 1 − (1 − |λ|) in scientific
+    notation, so that "stable, |λ| = 1" cannot be printed for a modulus below 1."""
+    x = float(x)
+    s = f"{x:.6g}"
+    if x == 1.0 or (float(s) != 1.0 and abs(1.0 - x) >= 1e-3):
+        return s
+    return f"1 − {1.0 - x:.3e}" if x < 1.0 else f"1 + {x - 1.0:.3e}"
+
+
 def _fmt_mult(lam):
     return ", ".join(f"{z.real:+.6g}{z.imag:+.6g}i" if abs(z.imag) > 0 else f"{z.real:+.6g}" for z in lam)
 

@@ -92,8 +92,67 @@ def params_of(a):
     return p, 1.0 if a.r is None else a.r
 
 
-def attractor_json(name, att):
+def names_apart(names, attractors):
+    """Labels that tell attractors of one type apart, and what differs between them.
+
+    The census numbers further attractors of a type "/2", "/3"; a reader cannot tell which
+    is which. Here they are "P(1,1,1) a", "P(1,1,1) b", … and ``differs[type]`` names what
+    tells them apart, e.g. "strobe y' = -3.66e-3 / +3.66e-3": the strobe state at t0 (the
+    component that differs most, relative to its scale) or the Lyapunov exponent. Returns
+    (labels, {label: its own value}, {type: the line for the group})."""
+    by_type = {}
+    for i, att in enumerate(attractors):
+        by_type.setdefault(att["type"], []).append(i)
+    labels, own, differs = list(names), {}, {}
+    for typ, idx in by_type.items():
+        if len(idx) < 2:
+            continue
+        letters = [chr(ord("a") + k) if k < 26 else f"{k + 1}" for k in range(len(idx))]
+        for k, i in zip(letters, idx):
+            labels[i] = f"{typ} {k}"
+        what, values = _what_differs([attractors[i] for i in idx])
+        if what is None:
+            differs[typ] = f"{typ} {'/'.join(letters)}: not told apart at the strobe (same state at t0)"
+            continue
+        texts = _distinct(values)
+        differs[typ] = f"{typ} {'/'.join(letters)}: {what} = {' / '.join(texts)}"
+        for i, t in zip(idx, texts):
+            own[labels[i]] = f"{what} = {t}"
+    return labels, own, differs
+
+
+def _what_differs(group):
+    """(name, values) of the quantity that differs most across ``group``: the strobe y or y'
+    at t0 (each relative to the group's largest magnitude), or the Lyapunov exponent."""
+    strobes = [(a.get("orbit") or {}).get("strobe") for a in group]
+    if all(s is not None and len(s) == 2 for s in strobes):
+        best = None
+        for j, name in ((0, "strobe y"), (1, "strobe y'")):
+            vals = [float(s[j]) for s in strobes]
+            scale = max(abs(v) for v in vals) or 1.0
+            spread = (max(vals) - min(vals)) / scale
+            if spread > 0 and (best is None or spread > best[0]):
+                best = (spread, name, vals)
+        return (best[1], best[2]) if best else (None, None)
+    lyap = [a.get("lyapunov") for a in group]
+    if all(x is not None for x in lyap) and len(set(lyap)) > 1:
+        return "λ_max", [float(x) for x in lyap]
+    return None, None
+
+
+def _distinct(values):
+    """The values to the fewest significant digits (at least 3) that print them all apart."""
+    for d in range(3, 18):
+        texts = [f"{v:+.{d - 1}e}" for v in values]
+        if len(set(texts)) == len(texts):
+            return texts
+    return [repr(v) for v in values]
+
+
+def attractor_json(name, att, differs=None):
     out = {"label": name, "type": att["type"], "orbit": att.get("orbit")}
+    if differs:
+        out["differs"] = differs
     if att.get("lyapunov") is not None:
         out["lyapunov"] = att["lyapunov"]
         out["lyapunov_se"] = att.get("lyapunov_se")
@@ -124,24 +183,30 @@ def run(a) -> int:
         _check_destination(a.plot)
     res = basins(p, a.grid, a.y_range, a.v_range, t0=a.t0, r=r, store=a.store, periods=a.periods,
                  m_max=a.m_max, progress=_show_progress(a), backend=a.backend, **executor_kw(a))
+    # Attractors of one type named apart, with what differs (text, JSON and figure alike).
+    labels, own, differs = names_apart(res["names"], res["attractors"])
+    rename = dict(zip(res["names"], labels))
+    res = {**res, "names": labels, "fractions": {rename.get(k, k): v for k, v in res["fractions"].items()},
+           "intervals": {rename.get(k, k): v for k, v in res["intervals"].items()}}
     if a.plot:
         plot(a.plot, res, p, r)
     head = {**p.as_dict(), **({"r": r} if a.r is not None else {})}
     if a.json:
         _json_out(_envelope("basins", head, warnings=p.regime_warnings(), grid=list(a.grid),
                             fractions=res["fractions"], intervals=res["intervals"],
-                            attractors=[attractor_json(n, at) for n, at in zip(res["names"], res["attractors"])],
+                            attractors=[attractor_json(n, at, own.get(n)) for n, at in zip(labels, res["attractors"])],
                             undecided=res["undecided"], decided_by=decided_by(res["how"]), store=res["store"],
                             **({"plot": a.plot} if a.plot else {})))
         return 0
     n = a.grid[0] * a.grid[1]
     print(f"basins: {a.grid[0]} x {a.grid[1]} starts at t0 = {a.t0:g} ({p.model} model); store {res['store']}")
+    from .cli import _modulus
     for name, at, c in zip(res["names"], res["attractors"], res["counts"]):
         lo, hi = res["intervals"][name]
         extra = ""
         if at.get("orbit"):
             mult = at["orbit"]["multipliers"]
-            extra = f"  |λ| = {max(math.hypot(*z) for z in mult):.6g}"
+            extra = f"  |λ| = {_modulus(max(math.hypot(*z) for z in mult))}"
             if at.get("radius"):
                 pr = at.get("proven") or []
                 extra += ("; capture balls proven" if pr and all(pr) else
@@ -149,6 +214,8 @@ def run(a) -> int:
         elif at.get("lyapunov") is not None:
             extra = f"  λ_max = {at['lyapunov']:.3g} ± {at['lyapunov_se']:.2g} per period"
         print(f"  {name:14s} {c / n:7.2%}  [{lo:.2%}, {hi:.2%}]{extra}")
+    for line in differs.values():
+        print(f"  {line}")
     print(f"  undecided      {res['undecided']} start(s)")
     print("  decided by     " + ", ".join(f"{k} {v}" for k, v in decided_by(res["how"]).items()))
     if a.plot:

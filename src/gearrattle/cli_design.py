@@ -150,7 +150,8 @@ def _att_line(a, c, g):
     line = f"  {a['label']:14s} {k:4d} of {c.starts} ({k / c.starts:.0%} [{lo:.0%}, {hi:.0%}])"
     if a.get("orbit"):
         mult = a["orbit"]["multipliers"]
-        line += f"  stable, |λ| = {max(math.hypot(*z) for z in mult):.4g}"
+        from .cli import _modulus
+        line += f"  stable, |λ| = {_modulus(max(math.hypot(*z) for z in mult))}"
     elif a.get("lyapunov") is not None:
         line += f"  λ_max = {a['lyapunov']:.3g} ± {a['lyapunov_se']:.2g} per period ({g.hertz(a['lyapunov']):.3g} /s)"
     elif a["type"] != "silent":

@@ -42,6 +42,7 @@ continuation parameter, ε₁ − ε₁* ≈ cD² − h/D along the exact orbits
 from __future__ import annotations
 
 import math
+import re
 
 import mpmath
 
@@ -460,6 +461,9 @@ def generic_point(fam, m, event, given, free, q0, seed, *, kappa=None, r=1.0, di
         orb, adm = sys.exact_orbit(u, digits, grazing=event == "graze")
     except (C._Failed, GearRattleError, ValueError, ZeroDivisionError) as exc:
         why = str(exc) if isinstance(exc, (C._Failed, GearRattleError)) else "the exact check of the root failed"
+        if re.match(r"(delta|eps|beta|kappa) must be", why):
+            # Params refused an iterate (the corrector passes its message on), not the user's input.
+            why = f"the solver's iterate left the parameters' range ({why})"
         raise GearRattleError(f"the exact {event} conditions (gluing equations of {setting.type} and "
                               f"{_CONDITION[event]}, on the engine's unknowns) have no root near the asymptotic seed "
                               f"{free} = {float(q0):.6g}: {why}; the point may be outside the asymptotic "

@@ -31,11 +31,19 @@ from .params import positive, whole
 
 
 def _cause(msg: str) -> str:
-    """A solver failure message without its numbers, to count failures by cause."""
-    # Drop parenthesised details, but not orbit labels such as P(1,1,0).
-    msg = re.sub(r"\((?!\d+,\d+,\d+\))[^()]*\)", "", msg.split(":")[0] if msg.startswith("no multiplier") else msg)
+    """A solver failure message without its numbers, to count failures by cause (the text
+    the user reads: values become "…", never a symbol of our own)."""
+    # Drop parenthesised details, but not orbit labels such as P(1,1,0) (innermost first:
+    # a detail may hold a call such as np.float64(…)).
+    msg = msg.split(":")[0] if msg.startswith("no multiplier") else msg
+    while True:
+        shorter = re.sub(r"\s*\((?!\d+,\d+,\d+\))[^()]*\)", "", msg)
+        if shorter == msg:
+            break
+        msg = shorter
     # Numbers with a point or an exponent are values; small integers (leg numbers, +1) are words.
-    return re.sub(r"[-+]?\d+(\.\d*(e[-+]?\d+)?|e[-+]?\d+)", "#", msg).strip()
+    msg = re.sub(r"[-+]?\d+(\.\d*(e[-+]?\d+)?|e[-+]?\d+)", "…", msg)
+    return re.sub(r"\s+([;,:])", r"\1", msg).strip()
 
 
 def loci(family: str, m: int, beta: float, *, kappa=None, exact=False, deltas=None, events=LINE_EVENTS,

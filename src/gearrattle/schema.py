@@ -176,7 +176,7 @@ COMMANDS = {
                             "end": str}},
     # basins (census.py): fractions per label, their 95 % Wilson intervals, one attractor per label.
     "basins": {"grid": [int], "fractions": {"*": NUMBER}, "intervals": {"*": [NUMBER]},
-               "attractors": [{"label": str, "type": str, "orbit": Null(ORBIT), "lyapunov?": NUMBER,
+               "attractors": [{"label": str, "type": str, "orbit": Null(ORBIT), "differs?": str, "lyapunov?": NUMBER,
                                "lyapunov_se?": NUMBER, "capture?": {"radius": [NUMBER], "proven": [bool]}}],
                "undecided": int, "decided_by": {"*": int}, "store": str, "plot?": str},
     # diagram (diagram.py): brute-force sweeps (strobe samples per value) and the exact branches over them.
