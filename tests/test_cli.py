@@ -228,3 +228,34 @@ def test_attractors_of_one_type_are_named_apart():
 def test_a_modulus_below_one_never_prints_as_one(x, want):
     from gearrattle.cli import _modulus
     assert _modulus(x) == want
+
+
+def test_diagram_text_gives_a_branch_its_real_range(capsys, monkeypatch):
+    """Round a fold the path turns back: the range is from its least to its largest value
+    (events included), not from its first to its last point; each end's reason is printed."""
+    from types import SimpleNamespace
+
+    from gearrattle import cli_diagram
+    from gearrattle.cli_diagram import _text
+    from gearrattle.params import Params
+    monkeypatch.setattr(cli_diagram, "_warnings", lambda res: [])
+    pts = [{"value": v, "stable": s} for v, s in ((0.1, True), (0.3, True), (0.2, False))]
+    res = {"values": [0.1, 0.3], "spec": {"settle": 10, "samples": 4, "backend": "kernel", "t0": 0.0},
+           "sweeps": [], "refused": [], "computed": 1, "segments": 1, "branches_computed": True, "store": "s.zarr",
+           "branches": [{"type": "P(1,1,0)", "seed": "family: P(1,1,0) out", "points": pts,
+                         "events": [{"kind": "fold", "value": 0.35, "exact": "0.35"}],
+                         "ends": ["the start lies at eps = 0.1", "target reached"]}]}
+    _text(res, SimpleNamespace(param="eps", lo=0.1, hi=0.3), Params(1e-3, 0.1, 1e-2), "f.png")
+    out = capsys.readouterr().out
+    assert "eps from 0.1 to 0.35" in out and "end towards --to: target reached" in out
+
+
+def test_reaching_r_1_is_a_normal_end(capsys):
+    """A branch in r that runs into r = 1 (the end of restitution's range) ends there with
+    that reason, not with the corrector's refusal of r > 1."""
+    from gearrattle.cli import main
+    assert main(["continue", "--seed-orbit", "P(1,1,0) out", "--r", "0.95", "--param", "r", "--to", "1",
+                 "--json"]) == 0
+    end = json.loads(capsys.readouterr().out)["end"]
+    assert end.startswith("reached the end of r's range, r = 1") or end.startswith("target reached"), end
+    assert "must be" not in end

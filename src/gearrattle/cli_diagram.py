@@ -167,10 +167,15 @@ def _text(res, a, p, figure):
     for b in res["branches"] or []:
         stab = [q["stable"] for q in b["points"]]
         what = "stable" if all(stab) else "unstable" if not any(stab) else "stable and unstable"
+        # The range the branch covers: its points and events (round a fold the path turns
+        # back, so its first and last points are not its ends).
+        xs = [q["value"] for q in b["points"]] + [e["value"] for e in b["events"]]
         print(f"  branch {b['type']} ({b['seed']}): {len(b['points'])} exact points, {what}, "
-              f"{a.param} {b['points'][0]['value']:.8g} … {b['points'][-1]['value']:.8g}")
+              f"{a.param} from {min(xs):.8g} to {max(xs):.8g}")
         for e in b["events"]:
             print(f"    {e['kind']} at {a.param} = {e['exact']}")
+        for side, why in zip(("--from", "--to"), b.get("ends") or ()):
+            print(f"    end towards {side}: {why}")
     for q in res["refused"]:
         print(f"  not refined: {q['seed']} at {a.param} = {q['value']:.8g}: {q['reason']}")
     now = f"{res['computed']} of {res['segments']} segments computed now" + (

@@ -83,6 +83,8 @@ from .params import Params
 
 #: Parameters an orbit can be continued in.
 PARAMETERS = ("eps", "delta", "beta", "kappa", "r")
+#: The message of a point beyond r = 1 (the end of a branch in r there is a normal end).
+_R_DOMAIN = "r must be a restitution coefficient in (0, 1]"
 #: Branch events, as named in the JSON output.
 KINDS = ("fold", "period-doubling", "grazing")
 _PARAM_FIELDS = ("delta", "eps", "beta", "kappa")
@@ -131,7 +133,7 @@ class Setting:
         v = self.values(q)
         if not 0 < v["r"] <= 1 + (1e-6 if ctx is mpmath.fp else mpmath.mpf(10) ** (-mpmath.mp.dps // 3)):
             # (central differences step just past r = 1; a point there is refused in the driver)
-            raise GearRattleError(f"r must be a restitution coefficient in (0, 1] (reached {float(v['r']):.6g})")
+            raise GearRattleError(f"{_R_DOMAIN} (reached {float(v['r']):.6g})")
         params = Params(*(float(v[k]) if v[k] is not None else None for k in _PARAM_FIELDS))
         conv = float if ctx is mpmath.fp else mpmath.mpf
         exact = tuple(None if v[k] is None else conv(v[k]) for k in _PARAM_FIELDS)
@@ -582,6 +584,10 @@ class Tracer:
                     joined = self._join_failed(pts, events)
                     if joined is not None:
                         return joined
+                if (ds < self.ds_min or failures >= 12) and str(exc).startswith(_R_DOMAIN):
+                    # The branch ran into r = 1, the end of restitution's range: a normal end.
+                    return Trace(pts, events, f"reached the end of r's range, r = 1 (elastic impacts), at "
+                                 f"r = {float(a.u[gi]):.12g}", sys)
                 if ds < self.ds_min:
                     return Trace(pts, events, f"the step fell below its minimum ({self.ds_min:g}) at "
                                  f"{self.name()} = {float(a.u[gi]):.12g}: {exc}", sys)
