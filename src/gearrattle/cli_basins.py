@@ -192,7 +192,9 @@ def run(a) -> int:
         plot(a.plot, res, p, r)
     head = {**p.as_dict(), **({"r": r} if a.r is not None else {})}
     if a.json:
+        # The grid's starts are replayable: y, y' end to end over the ranges, at phase t0.
         _json_out(_envelope("basins", head, warnings=p.regime_warnings(), grid=list(a.grid),
+                            y_range=list(a.y_range), v_range=list(a.v_range), t0=a.t0,
                             fractions=res["fractions"], intervals=res["intervals"],
                             attractors=[attractor_json(n, at, own.get(n)) for n, at in zip(labels, res["attractors"])],
                             undecided=res["undecided"], decided_by=decided_by(res["how"]), store=res["store"],

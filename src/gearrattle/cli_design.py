@@ -193,14 +193,15 @@ def census_json(r) -> dict | None:
             "fractions": {k: v[0] for k, v in frac.items()}, "intervals": {k: [v[1], v[2]] for k, v in frac.items()},
             "attractors": atts,
             "transients": {"count": len(tr),
-                           "rattles": [{"start": i, **c.transient[i]} for i in tr],
+                           # each start named with its state at t0: replayable (docs/json.md)
+                           "rattles": [{"start": i, "y0": c.y0[i], "v0": c.v0[i], **c.transient[i]} for i in tr],
                            "rattled_for_periods": {"max": rf[-1], "median": rf[len(rf) // 2]} if rf else None,
                            "rattled_for_s": {"max": g.seconds(rf[-1]), "median": g.seconds(rf[len(rf) // 2])}
                            if rf else None},
             "undecided": {"count": len(und), "periods": c.periods, "seconds": g.seconds(c.periods),
                           "still_rattling": len(still), "still_rattling_fraction": len(still) / c.starts,
                           "still_rattling_interval": [st_lo, st_hi],
-                          "probes": [{"start": i, **c.undecided[i]} for i in und]},
+                          "probes": [{"start": i, "y0": c.y0[i], "v0": c.v0[i], **c.undecided[i]} for i in und]},
             "seconds": c.seconds}
 
 

@@ -128,6 +128,7 @@ def run(a) -> int:
     head[a.param] = None  # swept: its values are under "values"
     if a.json:
         _json_out(_envelope("diagram", head, warnings=_warnings(res), param=a.param, values=res["values"],
+                            t0=res["spec"]["t0"],  # the phase of every start and strobe: replayable
                             settle=res["spec"]["settle"], samples=res["spec"]["samples"],
                             backend=res["spec"]["backend"], sweeps=res["sweeps"], branches=res["branches"],
                             refused=res["refused"], store=res["store"], figure=figure))
