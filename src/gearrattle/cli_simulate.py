@@ -28,13 +28,15 @@ The verdict ("attractor") is one of:
                --rtol, with n+ / n- contacts (PWL) or impacts at +beta / -beta per m
                periods (Sec. 5.1);
   transient    not settled yet: the run is too short to decide;
-  other        not silent nor periodic, although the run is long enough;
-  undecided    the run stopped early (see "status").
+  chaotic      only when proven: the largest Lyapunov exponent's confidence interval
+               excludes 0, after a transient test;
+  undecided    none of these decided (the run stopped early, see "status", or it is
+               neither periodic nor provably chaotic); the reason says why.
 Transients die out like exp(-delta*t/2), i.e. over the damping time 2/delta periods
 (4e4 at Fig. 17), and shrinking to --rtol can take ~16 damping times. A run shorter
 than 3 damping times, or whose residual is still shrinking, is therefore called
 "transient", with the closest candidate orbit, its residual and an estimate of the
-periods still needed, rather than "other". --settle integrates until the verdict is
+periods still needed, rather than "undecided". --settle integrates until the verdict is
 no longer "transient" (the simulator does ~1e5 periods/s; the Fig. 17 start settles
 on P(20,7,0) after about 5.2e5 periods, in the PWL and the impacting model).
 
