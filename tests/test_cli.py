@@ -122,6 +122,9 @@ def test_every_option_has_help_and_its_default():
         for text in (p.description or "", p.epilog or ""):
             if _INTERNAL.search(text):
                 internal.append(f"{name} description: {_INTERNAL.search(text).group(0)}")
+    top = run("--help").stdout  # the description and each command's one-line summary
+    if _INTERNAL.search(top):
+        internal.append(f"gearrattle --help: {_INTERNAL.search(top).group(0)}")
     assert not missing, f"options without help: {missing}"
     assert not undefaulted, f"options whose help does not give the default: {undefaulted}"
     assert not internal, f"help texts naming code: {internal}"
