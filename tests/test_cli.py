@@ -1,6 +1,7 @@
 """The command line: defaults run, --json parses, every bad input exits 2 with one clear line."""
 
 import json
+import re
 import subprocess
 import sys
 
@@ -78,8 +79,66 @@ def test_bad_input_exits_2_without_traceback(args, needle):
 def test_help_teaches():
     r = run("--help")
     assert r.returncode == 0 and "y'' + δy' + 2B(y, β, κ)" in r.stdout
-    for cmd in ("orbits", "locate", "loci", "check", "design", "errata", "silent"):
+    for cmd in _commands():  # read from the parser: a new command is checked too
         assert cmd in r.stdout
+
+
+# A reference to the code instead of to the model: a module file, a call, a dotted module name.
+_INTERNAL = re.compile(r"\b\w+\.py\b|\b\w+\(\)|\b(?:census|engine|simulation|kernel|certify|executor|store|"
+                       r"diagram|continuation|loci|codim2|admissibility|orbits|families|params|schema|design|"
+                       r"attractor|locate|cli\w*)\.[a-z_]\w*")
+
+
+def _options():
+    """(command, option, action) of every option of every command, as the parser has them."""
+    import argparse
+    for name, p in sorted(_commands().items()):
+        in_required_group = {id(a) for g in p._mutually_exclusive_groups if g.required for a in g._group_actions}
+        for act in p._actions:
+            if isinstance(act, (argparse._HelpAction, argparse._VersionAction)) or act.help == argparse.SUPPRESS:
+                continue
+            yield name, "/".join(act.option_strings) or act.dest, act, id(act) in in_required_group
+
+
+def test_every_option_has_help_and_its_default():
+    """Every option of every command (read from the parser) says what it is, and what happens
+    without it: its default ('default …', or 'omit …' for an option whose absence picks the
+    model) — not needed for flags, required options and positionals. No help text refers to
+    the code (module files, functions) instead of the model."""
+    import argparse
+    missing, undefaulted, internal = [], [], []
+    options = list(_options())
+    assert len(options) > 100
+    for name, opt, act, in_required_group in options:
+        h = act.help or ""
+        if not h.strip():
+            missing.append(f"{name} {opt}")
+        flag = isinstance(act, (argparse._StoreTrueAction, argparse._StoreFalseAction, argparse._StoreConstAction))
+        if not (flag or act.required or in_required_group or not act.option_strings) \
+                and not re.search(r"\bdefault\b|\bomit\b", h, re.IGNORECASE):
+            undefaulted.append(f"{name} {opt} (default {act.default!r})")
+        if _INTERNAL.search(h):
+            internal.append(f"{name} {opt}: {_INTERNAL.search(h).group(0)}")
+    for name, p in _commands().items():
+        for text in (p.description or "", p.epilog or ""):
+            if _INTERNAL.search(text):
+                internal.append(f"{name} description: {_INTERNAL.search(text).group(0)}")
+    top = run("--help").stdout  # the description and each command's one-line summary
+    if _INTERNAL.search(top):
+        internal.append(f"gearrattle --help: {_INTERNAL.search(top).group(0)}")
+    assert not missing, f"options without help: {missing}"
+    assert not undefaulted, f"options whose help does not give the default: {undefaulted}"
+    assert not internal, f"help texts naming code: {internal}"
+
+
+def test_no_command_claims_json_it_lacks():
+    """The top-level help says which commands take --json; each one that does has it."""
+    import argparse
+    text = run("--help").stdout
+    without = sorted(n for n, p in _commands().items()
+                     if not any("--json" in a.option_strings for a in p._actions if isinstance(a, argparse.Action)))
+    assert without == ["figure"]
+    assert "but\n`figure` takes --json" in text or "but `figure` takes --json" in text
 
 
 def test_errata_lists_the_typos():
@@ -94,3 +153,113 @@ def test_outside_the_regime_is_said():
     r = run("orbits", "--kappa", "1", "--json")
     assert r.returncode == 0, r.stderr
     assert any("kappa·delta²" in w for w in json.loads(r.stdout)["warnings"])
+
+
+# -- start-up: building the parser imports no engine (issue 16, item 5) ----------------
+
+HEAVY = ("numpy", "mpmath", "sympy", "numba")
+
+
+def _commands():
+    """The commands as the parser has them (not a hand list)."""
+    import argparse
+
+    from gearrattle.cli import build_parser
+    ap = build_parser()
+    sub = next(a for a in ap._actions if isinstance(a, argparse._SubParsersAction))
+    return sub.choices
+
+
+def test_help_imports_no_heavy_library():
+    """`gearrattle --help` and every `gearrattle CMD --help` leave numpy, mpmath, sympy and numba
+    unimported: the parser is built from literals (cli_limits.py), the engines load when a
+    command runs. Checked in a fresh interpreter per screen (sys.modules, not a timing)."""
+    names = [""] + sorted(_commands())
+    assert len(names) > 10
+    probe = ("import sys\nfrom gearrattle.cli import main\n"
+             "for argv in sys.argv[1:]:\n"
+             "    try:\n        main([*argv.split(), '--help'])\n    except SystemExit:\n        pass\n"
+             f"print([m for m in {HEAVY!r} if m in sys.modules], file=sys.stderr)\n")
+    for name in names:
+        r = subprocess.run([sys.executable, "-c", probe, name], capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        assert r.stderr.strip().splitlines()[-1] == "[]", (name or "gearrattle", r.stderr)
+
+
+def test_parser_limits_are_the_engines():
+    """cli_limits.py copies what the engines define, so that the parser need not import them."""
+    from gearrattle import cli_limits, continuation, diagram, simulation
+    assert cli_limits.M_MAX_MAX == simulation.M_MAX_MAX
+    assert cli_limits.CONTINUATION_PARAMETERS == continuation.PARAMETERS
+    assert cli_limits.CONTINUATION_KINDS == continuation.KINDS
+    assert cli_limits.DIAGRAM_PARAMETERS == diagram.PARAMETERS
+
+
+def test_loci_failure_causes_read_as_words():
+    """loci --exact counts failures by cause with the numbers taken out; the text it prints is
+    that cause, so a value becomes "…", not a symbol of ours ("eps = #: eps must be …" was
+    printed, issue 16), and a nested detail such as np.float64(…) goes whole."""
+    from gearrattle.loci import _cause
+    msg = ("the exact fold conditions (gluing equations of P(1,1,0) and a multiplier +1, on the engine's "
+           "unknowns) have no root near the asymptotic seed eps = 1.2e-05: the solver's iterate left the "
+           "parameters' range (eps must be a finite number > 0 (got np.float64(-3e-06))); the point may be "
+           "outside the asymptotic regime")
+    got = _cause(msg)
+    assert "#" not in got and "eps = …:" in got and "np.float64" not in got and " ;" not in got
+    assert "P(1,1,0)" in got and "+1" in got  # orbit labels and small integers are words
+    assert _cause(msg.replace("1.2e-05", "3.4e-06")) == got  # one cause, whatever the values
+
+
+def test_attractors_of_one_type_are_named_apart():
+    """Two P(1,1,1) attractors are "a" and "b" with what differs (their strobe y'), printed to
+    the digits that tell them apart; a lone type keeps its name (issue 16)."""
+    from gearrattle.cli_basins import names_apart
+    atts = [{"type": "P(1,1,1)", "orbit": {"strobe": [1e-3, -3.6612e-3]}},
+            {"type": "silent"},
+            {"type": "P(1,1,1)", "orbit": {"strobe": [1e-3, 3.6612e-3]}}]
+    labels, own, differs = names_apart(["P(1,1,1)", "silent", "P(1,1,1)/2"], atts)
+    assert labels == ["P(1,1,1) a", "silent", "P(1,1,1) b"]
+    assert differs == {"P(1,1,1)": "P(1,1,1) a/b: strobe y' = -3.66e-03 / +3.66e-03"}
+    assert own["P(1,1,1) b"] == "strobe y' = +3.66e-03"
+    close = [{"type": "P(2,2,0)", "orbit": {"strobe": [5e-4, 1.23456e-3]}},
+             {"type": "P(2,2,0)", "orbit": {"strobe": [5e-4, 1.23457e-3]}}]
+    a, b = names_apart(["P(2,2,0)", "P(2,2,0)/2"], close)[1].values()
+    assert a != b and a.startswith("strobe y' = +1.2345")
+
+
+@pytest.mark.parametrize("x,want", [(0.5, "0.5"), (0.99996, "1 − 4.000e-05"), (0.9999999, "1 − 1.000e-07"),
+                                    (1.0, "1"), (1.00002, "1 + 2.000e-05"), (0.98, "0.98")])
+def test_a_modulus_below_one_never_prints_as_one(x, want):
+    from gearrattle.cli import _modulus
+    assert _modulus(x) == want
+
+
+def test_diagram_text_gives_a_branch_its_real_range(capsys, monkeypatch):
+    """Round a fold the path turns back: the range is from its least to its largest value
+    (events included), not from its first to its last point; each end's reason is printed."""
+    from types import SimpleNamespace
+
+    from gearrattle import cli_diagram
+    from gearrattle.cli_diagram import _text
+    from gearrattle.params import Params
+    monkeypatch.setattr(cli_diagram, "_warnings", lambda res: [])
+    pts = [{"value": v, "stable": s} for v, s in ((0.1, True), (0.3, True), (0.2, False))]
+    res = {"values": [0.1, 0.3], "spec": {"settle": 10, "samples": 4, "backend": "kernel", "t0": 0.0},
+           "sweeps": [], "refused": [], "computed": 1, "segments": 1, "branches_computed": True, "store": "s.zarr",
+           "branches": [{"type": "P(1,1,0)", "seed": "family: P(1,1,0) out", "points": pts,
+                         "events": [{"kind": "fold", "value": 0.35, "exact": "0.35"}],
+                         "ends": ["the start lies at eps = 0.1", "target reached"]}]}
+    _text(res, SimpleNamespace(param="eps", lo=0.1, hi=0.3), Params(1e-3, 0.1, 1e-2), "f.png")
+    out = capsys.readouterr().out
+    assert "eps from 0.1 to 0.35" in out and "end towards --to: target reached" in out
+
+
+def test_reaching_r_1_is_a_normal_end(capsys):
+    """A branch in r that runs into r = 1 (the end of restitution's range) ends there with
+    that reason, not with the corrector's refusal of r > 1."""
+    from gearrattle.cli import main
+    assert main(["continue", "--seed-orbit", "P(1,1,0) out", "--r", "0.95", "--param", "r", "--to", "1",
+                 "--json"]) == 0
+    end = json.loads(capsys.readouterr().out)["end"]
+    assert end.startswith("reached the end of r's range, r = 1") or end.startswith("target reached"), end
+    assert "must be" not in end

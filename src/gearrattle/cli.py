@@ -3,8 +3,8 @@
     y'' + δy' + 2B(y, β, κ) = 4πδ + ε cos 2πt
 
 δ: damping, ε: eccentricity forcing, β: half the backlash, κ: mesh stiffness (omit
---kappa for the impacting model, κ → ∞ with restitution 1). Every command takes
---json for scripts (one schema for all: docs/json.md). Defaults are the paper's Fig. 17
+--kappa for the impacting model, κ → ∞ with restitution 1). Every command but
+`figure` takes --json for scripts (one schema for all: docs/json.md). Defaults are the paper's Fig. 17
 parameters (δ = 5e-5, ε = 1e-4, β = 6e-4, κ = 1e8 where a stiffness is wanted).
 All quantities are non-dimensional (eq. 13): t in forcing periods, y the relative
 rotation with walls at ±β, speeds dy/dt. `orbits` defaults to the impacting model,
@@ -15,7 +15,6 @@ rotation with walls at ±β, speeds dy/dt. `orbits` defaults to the impacting mo
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import textwrap
@@ -40,6 +39,20 @@ def _param(name):
 DEFAULT_FAMILY = "P10"
 
 
+def _family_options(p, phases=True):
+    """--family, --m (and --phase) of the commands that look at one family's period-m orbits."""
+    p.add_argument("--family", type=_family, default=DEFAULT_FAMILY,
+                   help=f"the orbit family: P10 = P(m,1,0), P11 = P(m,1,1) (default {DEFAULT_FAMILY})")
+    p.add_argument("--m", type=_whole("--m", 1, 64), default=1, help="the period m, 1..64 (default 1)")
+    if phases:
+        p.add_argument("--phase", choices=("in", "out"), default="out",
+                       help="the in-phase or out-of-phase orbit of the type (default out)")
+
+
+def _json_option(p):
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
+
+
 def _family(text):
     """A family as its manifest names it (short name or the paper's label, e.g. P10 or P(m,1,0))."""
     from . import families
@@ -51,18 +64,9 @@ def _family(text):
 
 
 def _json_out(obj):
-    print(json.dumps(_finite(obj), indent=2, ensure_ascii=False, allow_nan=False))
-
-
-def _finite(obj):
-    """NaN and ±inf become null: the output is standard JSON (docs/json.md)."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    return obj
+    """One JSON object on stdout, as every command writes it (schema.dumps: docs/json.md)."""
+    from .schema import dumps
+    print(dumps(obj))
 
 
 def _envelope(command, params=None, **fields):
@@ -73,19 +77,35 @@ def _envelope(command, params=None, **fields):
     return envelope(command, params, **fields)
 
 
-def _progress(a, total=None, desc=None):
-    """One tqdm bar on stderr for a long job: shown when stderr is a terminal (after 1 s) or
-    with --progress, never with --json on a terminal-less stderr, never on stdout."""
+def _show_progress(a) -> bool:
+    """The one rule of every command: a progress bar on stderr when it is a terminal or with
+    --progress (not with --quiet), otherwise nothing; never on stdout."""
+    if getattr(a, "quiet", False):
+        return False
+    return bool(getattr(a, "progress", False)) or sys.stderr.isatty()
+
+
+def _progress(a, total=None, desc=None, unit="it"):
+    """One tqdm bar on stderr for a long job, by :func:`_show_progress` (on a terminal after 1 s)."""
     from tqdm import tqdm
     asked = bool(getattr(a, "progress", False))
-    show = asked or sys.stderr.isatty()
-    return tqdm(total=total, desc=desc, file=sys.stderr, disable=not show, delay=0 if asked else 1.0,
-                leave=False, dynamic_ncols=True)
+    return tqdm(total=total, desc=desc, file=sys.stderr, disable=not _show_progress(a), delay=0 if asked else 1.0,
+                leave=False, dynamic_ncols=True, unit=unit)
 
 
 def _warn(params):
     for w in params.regime_warnings():
         print(f"warning: {w}", file=sys.stderr)
+
+
+def _modulus(x) -> str:
+    """|λ| to enough digits that its side of 1 shows: near 1 as 1 − (1 − |λ|) in scientific
+    notation, so that "stable, |λ| = 1" cannot be printed for a modulus below 1."""
+    x = float(x)
+    s = f"{x:.6g}"
+    if x == 1.0 or (float(s) != 1.0 and abs(1.0 - x) >= 1e-3):
+        return s
+    return f"1 − {1.0 - x:.3e}" if x < 1.0 else f"1 + {x - 1.0:.3e}"
 
 
 def _fmt_mult(lam):
@@ -133,7 +153,7 @@ def cmd_orbits(a):
         for o, js in zip(found, objs):
             if id(o) in certs:
                 js["certificate"] = certs[id(o)].as_json()
-        head = p if r == 1 else {**p.as_dict(), "r": r}
+        head = p if a.r is None else {**p.as_dict(), "r": r}  # r whenever it is set
         from .params import PARAMETERS_READ_AS
         _json_out(_envelope("orbits", head, warnings=p.regime_warnings(), silent=s, digits=solve, orbits=objs,
                             refused=refused, parameters_read_as=PARAMETERS_READ_AS))
@@ -186,7 +206,7 @@ def cmd_locate(a):
     from .cli_args import check_restitution_option
     r = locate(a.family, a.m, a.phase, a.event, delta=a.delta, eps=a.eps, beta=a.beta, kappa=a.kappa,
                digits=a.digits, r=check_restitution_option(a.r, a.kappa))
-    js = _locate_json(r, a.kappa)
+    js = _locate_json(r, a.kappa, r_given=a.r is not None)
     cert = None
     if a.certify:  # ball-arithmetic proof of the point (certify.py): the parameter enclosed, the orbit there
         from .certify import certify_located
@@ -218,7 +238,7 @@ def cmd_locate(a):
     return 0
 
 
-def _locate_json(r, kappa):
+def _locate_json(r, kappa, r_given=False):
     """locate's result in the common vocabulary: the solved (δ, ε, β) under params, the
     free parameter's name and value, the orbit there as an orbit object."""
     from . import families
@@ -238,7 +258,7 @@ def _locate_json(r, kappa):
     skip = {"delta", "eps", "beta", "given", "orbit", "m", "model", "asymptotic", "multipliers", "margin", "r"}
     extra = {k: v for k, v in r.items() if k not in skip}
     extra.update({k: v for k, v in r["orbit"].items() if k not in fam.unknowns})  # e.g. t_hat
-    head = p if r.get("r", 1.0) == 1 else {**p.as_dict(), "r": r["r"]}
+    head = p if not r_given and r.get("r", 1.0) == 1 else {**p.as_dict(), "r": r.get("r", 1.0)}
     from .params import PARAMETERS_READ_AS
     return _envelope("locate", head, warnings=p.regime_warnings(), **{**extra, "free": free, "value": r[free],
                                                                        "period": r["m"],
@@ -271,7 +291,7 @@ def cmd_loci(a):
             bar.update(1)
         lines = loci(a.family, a.m, a.beta, kappa=a.kappa, exact=a.exact, events=events,
                      progress=progress if a.exact and in_process else None, store=a.store,
-                     bar=not in_process and (a.progress or sys.stderr.isatty()), **kw)
+                     bar=not in_process and _show_progress(a), **kw)
     codim2 = None
     if getattr(a, "codim2", False):  # the points where two of these curves meet (codim2.py)
         from .codim2 import codim2_points
@@ -491,20 +511,20 @@ rotation, speeds dy/dt. How to read a line:
 def build_parser():
     ap = _Parser(prog="gearrattle", description=__doc__,
                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    from .cli_args import version
-    ap.add_argument("--version", action="version", version=f"%(prog)s {version()}")
+    from .cli_args import VersionAction
+    ap.add_argument("--version", action=VersionAction, help="show the installed version and exit")
     sub = ap.add_subparsers(dest="command", metavar="COMMAND")  # sub-parsers are _Parser too
 
     p = sub.add_parser("silent", help="does the permanent-contact (silent) solution exist? eqs. (22)-(23)")
     model_options(p, need_beta=False)
-    p.add_argument("--json", action="store_true")
+    _json_option(p)
     p.set_defaults(func=cmd_silent)
 
     p = sub.add_parser("orbits", help="rattling P(m,1,0)/P(m,1,1) orbits at given parameters",
                        description=_ORBITS_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     model_options(p)
     p.add_argument("--m-max", type=_whole("--m-max", 1, 64), default=4, help="largest period m (1..64, default 4)")
-    p.add_argument("--family", type=_family, default=None, help="P10 or P11 (default: all)")
+    p.add_argument("--family", type=_family, default=None, help="P10 = P(m,1,0) or P11 = P(m,1,1) (default: both)")
     p.add_argument("--exact", action="store_true",
                    help="accepted for compatibility: the values printed are always the exact roots")
     p.add_argument("--digits", type=_whole("--digits", 15, 1000), default=None,
@@ -526,19 +546,19 @@ def build_parser():
                        "line has v₂ < 0). Every point's orbit is verified a posteriori (impact velocities "
                        "> 0, correct itinerary, no extra boundary crossing); a point whose orbit fails is "
                        "rejected with the reason (exit 2).")
-    p.add_argument("--family", type=_family, default=DEFAULT_FAMILY)
-    p.add_argument("--m", type=_whole("--m", 1, 64), default=1)
-    p.add_argument("--phase", choices=("in", "out"), default="out")
+    _family_options(p)
     p.add_argument("--event", choices=("fold", "graze", "pd", "plus1"), default="fold",
                    help="fold, graze, pd or plus1 (default fold)")
-    for name in ("delta", "eps", "beta"):
-        p.add_argument(f"--{name}", type=_param(f"--{name}"), default=None)
+    for name, what in (("delta", "damping δ"), ("eps", "forcing ε"), ("beta", "half-backlash β")):
+        p.add_argument(f"--{name}", type=_param(f"--{name}"), default=None,
+                       help=f"{what} > 0; give two of --delta, --eps, --beta (default: the one solved for)")
     p.add_argument("--kappa", type=kappa_number("--kappa"), default=None,
-                   help="contact stiffness: PWL model; inf or omitted: the impacting model")
+                   help="contact stiffness κ > δ²/8: the PWL model; inf or omitted (default): the impacting model")
     restitution_option(p, "; fold, graze, pd: solved on the engine's augmented system from the r = 1 line's seed")
-    p.add_argument("--digits", type=_whole("--digits", 15, 500), default=30)
+    p.add_argument("--digits", type=_whole("--digits", 15, 500), default=30,
+                   help="digits of the exact solve and of the printed value, 15..500 (default 30)")
     certify_options(p, "the point", "an enclosure of the parameter (Krawczyk on the augmented system) and the orbit there")
-    p.add_argument("--json", action="store_true")
+    _json_option(p)
     p.set_defaults(func=cmd_locate)
 
     p = sub.add_parser("loci", help="fold, grazing, period-doubling and +1 lines in the (ε, 4πδ−ε) plane",
@@ -546,11 +566,11 @@ def build_parser():
                        "(133)-(136), period doubling (142)-(145), +1 (146)-(149)); --exact adds exact points "
                        "along each line, drops those whose orbit fails the a-posteriori check and reports "
                        "how many were rejected or not solved, and why.")
-    p.add_argument("--family", type=_family, default=DEFAULT_FAMILY)
-    p.add_argument("--m", type=_whole("--m", 1, 64), default=1)
-    p.add_argument("--beta", type=_param("--beta"), default=FIG17["beta"])
+    _family_options(p, phases=False)
+    p.add_argument("--beta", type=_param("--beta"), default=FIG17["beta"],
+                   help=f"half-backlash β > 0 (default {FIG17['beta']:g})")
     p.add_argument("--kappa", type=kappa_number("--kappa"), default=None,
-                   help="contact stiffness: PWL model; inf or omitted: the impacting model")
+                   help="contact stiffness κ > δ²/8: the PWL model; inf or omitted (default): the impacting model")
     p.add_argument("--exact", action="store_true",
                    help="also solve the exact conditions along each line (verified points only)")
     p.add_argument("--codim2", action="store_true",
@@ -564,7 +584,7 @@ def build_parser():
     # The exact sweep (one task per exact line) on the executor of every sweep (executor.py).
     p.add_argument("--store", metavar="PATH", default=None,
                    help="with --exact: write each exact line to this zarr store as it completes; the same "
-                        "command again computes only the lines not yet there")
+                        "command again computes only the lines not yet there (default: no store)")
     executor_options(p, "exact lines")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
@@ -584,25 +604,25 @@ def build_parser():
                               "  gearrattle check --family P11 --m 1 --phase in --eps1 3 --beta1 2\n"
                               "  gearrattle check --family P11 --m 1 --phase in --eps2 2000 --beta1 2 --kappa1 10",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--family", type=_family, default=DEFAULT_FAMILY)
-    p.add_argument("--m", type=_whole("--m", 1, 64), default=1)
-    p.add_argument("--phase", choices=("in", "out"), default="out")
+    _family_options(p)
     g = p.add_mutually_exclusive_group()  # one scaling of ε: --eps1 and --eps2 are refused together
     g.add_argument("--eps1", type=_param("--eps1"), default=2.0, help="ε = eps1·δ (default 2)")
     p.add_argument("--beta1", type=_param("--beta1"), default=12.0, help="β = beta1·δ (default 12)")
-    p.add_argument("--kappa1", type=_param("--kappa1"), default=None, help="κ = kappa1/δ² (PWL model)")
+    p.add_argument("--kappa1", type=_param("--kappa1"), default=None,
+                   help="κ = kappa1/δ²: the PWL model (default: none, the impacting model)")
     g.add_argument("--eps2", type=_param("--eps2"), default=None,
-                   help="ε = eps2·δ² instead of eps1·δ: the fold scaling (137), P11 only")
-    p.add_argument("--deltas", type=_param("--deltas"), nargs="+", default=None, help="δ values (≥ 3)")
-    p.add_argument("--digits", type=_whole("--digits", 20, 500), default=40)
-    p.add_argument("--json", action="store_true")
+                   help="ε = eps2·δ² instead of eps1·δ: the fold scaling (137), P11 only (default: not used)")
+    p.add_argument("--deltas", type=_param("--deltas"), nargs="+", default=None,
+                   help="δ values, at least 3 (default 4e-3 2e-3 1e-3 5e-4 2.5e-4)")
+    p.add_argument("--digits", type=_whole("--digits", 20, 500), default=40,
+                   help="digits of the exact solves, 20..500 (default 40)")
+    _json_option(p)
     p.set_defaults(func=cmd_check)
 
     p = sub.add_parser("compare", help="PWL and impacting orbits side by side, with predicted differences")
-    p.add_argument("--family", type=_family, default=DEFAULT_FAMILY)
-    p.add_argument("--m", type=_whole("--m", 1, 64), default=1)
+    _family_options(p, phases=False)
     model_options(p, kappa_default=FIG17["kappa"])
-    p.add_argument("--json", action="store_true")
+    _json_option(p)
     p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser("errata", help="the paper's printed formulas set against the derivation",

@@ -107,6 +107,19 @@ def whole(name, lo, hi):
     return parse
 
 
+class VersionAction(argparse.Action):
+    """--version, read from the installed metadata only when asked (importlib.metadata
+    costs ~20 ms of start-up; argparse's own action needs the string when the parser is built)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        import sys
+        print(f"{parser.prog} {version()}", file=sys.stdout)  # on stdout, as argparse's own
+        parser.exit(0)
+
+
 def version() -> str:
     from importlib.metadata import PackageNotFoundError
     from importlib.metadata import version as _v
@@ -178,11 +191,14 @@ def model_params(a, *, beta=None):
 
 def strobe_start_options(p, *, required: bool):
     """--period, --state Y V, --t0: an orbit given by a strobe state on it."""
-    from .simulation import M_MAX_MAX, T0_MAX, T0_WHY
+    from .cli_limits import M_MAX_MAX
+    from .params import T0_MAX, T0_WHY
     p.add_argument("--period", type=whole("--period", 1, M_MAX_MAX), required=required, default=None,
-                   help=f"period N of the orbit in forcing periods, 1..{M_MAX_MAX}")
+                   help=f"period N of the orbit in forcing periods, 1..{M_MAX_MAX}"
+                        + ("" if required else " (default: none; or --seed-orbit)"))
     p.add_argument("--state", type=number("--state", -HUGE, strict=False, hi=HUGE), nargs=2, required=required,
-                   default=None, metavar=("Y", "V"), help="the strobe state (y, y') at t0 on the orbit")
+                   default=None, metavar=("Y", "V"),
+                   help="the strobe state (y, y') at t0 on the orbit" + ("" if required else " (default: none)"))
     p.add_argument("--t0", type=number("--t0", -T0_MAX, strict=False, hi=T0_MAX, why=T0_WHY), default=0.0,
                    help="the strobe time of --state, in [-1e7, 1e7] (default 0)")
 
@@ -203,7 +219,8 @@ def executor_options(p, what: str = "chunks"):
     g.add_argument("--workers", type=whole("--workers", 1, 1024), default=1,
                    help=f"{what} on N local processes (1..1024; default 1: in-process); the output is identical")
     g.add_argument("--scheduler", metavar="ADDR", default=None,
-                   help=f"{what} on a Dask scheduler tcp://HOST:PORT, or 'local' for a local cluster")
+                   help=f"{what} on a Dask scheduler tcp://HOST:PORT, or 'local' for a local cluster "
+                        "(default: none, --workers)")
     p.add_argument("--local-workers", type=whole("--local-workers", 1, 1024), default=2,
                    help="workers of the --scheduler local cluster (1..1024, default 2)")
 

@@ -22,9 +22,9 @@ eq. (14) by eqs. (2)-(3), (9), (13) (identical shafts, equal pitch radii r):
 
 Then: does the silent (permanent-contact) solution exist (eq. 22); which stable rattling
 orbits P(m,1,0)/P(m,1,1) with m <= --m-max exist (exact, verified: what those two families
-contain, nothing more); and the answer, from the ATTRACTOR CENSUS (census.py) of --starts
+contain, nothing more); and the answer, from the ATTRACTOR CENSUS of --starts
 seeded random starts at t = 0 over y in [-β, β] x |y'| <= 4πδ + 2ε/π (the largest speed
-impulse the drive and the eccentric forcing give in one revolution, design.py): the
+impulse the drive and the eccentric forcing give in one revolution): the
 fraction that ends silent, that rattles
 (in which motion: orbit type, multipliers, impact speed, impact frequency; chaotic rattle
 with its largest Lyapunov exponent) and that is undecided after --periods (still
@@ -98,7 +98,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="forcing amplitude ε = ε₃ as eq. (11) prints it, instead of ε = 4π²ε₃ derived from eq. (10)")
     p.add_argument("--m-max", type=whole("--m-max", 1, 64), default=4,
                    help="largest period m of the analytic P(m,1,0)/P(m,1,1) search (default 4)")
-    c = p.add_argument_group("the census (census.py)")
+    c = p.add_argument_group("the census")
     c.add_argument("--starts", type=whole("--starts", 1, 100000), default=64,
                    help="seeded random starts (1..100000, default 64)")
     c.add_argument("--seed", type=whole("--seed", 0, 2**63 - 1), default=0, help="seed of the draws (default 0)")
@@ -114,7 +114,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     c.add_argument("--no-census", "--no-sample", dest="no_census", action="store_true",
                    help="skip the census (then design does not say whether the gears rattle)")
     p.add_argument("--progress", action="store_true", help="show progress bars even when stderr is not a terminal")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
     for old in _OLD:
         p.add_argument(old, nargs="?", action=_Refuse, help=argparse.SUPPRESS)
     p.set_defaults(func=run)
@@ -150,7 +150,8 @@ def _att_line(a, c, g):
     line = f"  {a['label']:14s} {k:4d} of {c.starts} ({k / c.starts:.0%} [{lo:.0%}, {hi:.0%}])"
     if a.get("orbit"):
         mult = a["orbit"]["multipliers"]
-        line += f"  stable, |λ| = {max(math.hypot(*z) for z in mult):.4g}"
+        from .cli import _modulus
+        line += f"  stable, |λ| = {_modulus(max(math.hypot(*z) for z in mult))}"
     elif a.get("lyapunov") is not None:
         line += f"  λ_max = {a['lyapunov']:.3g} ± {a['lyapunov_se']:.2g} per period ({g.hertz(a['lyapunov']):.3g} /s)"
     elif a["type"] != "silent":
@@ -192,14 +193,15 @@ def census_json(r) -> dict | None:
             "fractions": {k: v[0] for k, v in frac.items()}, "intervals": {k: [v[1], v[2]] for k, v in frac.items()},
             "attractors": atts,
             "transients": {"count": len(tr),
-                           "rattles": [{"start": i, **c.transient[i]} for i in tr],
+                           # each start named with its state at t0: replayable (docs/json.md)
+                           "rattles": [{"start": i, "y0": c.y0[i], "v0": c.v0[i], **c.transient[i]} for i in tr],
                            "rattled_for_periods": {"max": rf[-1], "median": rf[len(rf) // 2]} if rf else None,
                            "rattled_for_s": {"max": g.seconds(rf[-1]), "median": g.seconds(rf[len(rf) // 2])}
                            if rf else None},
             "undecided": {"count": len(und), "periods": c.periods, "seconds": g.seconds(c.periods),
                           "still_rattling": len(still), "still_rattling_fraction": len(still) / c.starts,
                           "still_rattling_interval": [st_lo, st_hi],
-                          "probes": [{"start": i, **c.undecided[i]} for i in und]},
+                          "probes": [{"start": i, "y0": c.y0[i], "v0": c.v0[i], **c.undecided[i]} for i in und]},
             "seconds": c.seconds}
 
 

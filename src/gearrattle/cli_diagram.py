@@ -36,8 +36,8 @@ strobe y/beta of the up sweep and the down sweep in two colours."""
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     from .cli_args import HUGE, executor_options, model_options, number, restitution_option, whole
-    from .diagram import PARAMETERS
-    from .simulation import PERIODS_MAX, T0_MAX, T0_WHY
+    from .cli_limits import DIAGRAM_PARAMETERS as PARAMETERS
+    from .params import PERIODS_MAX, T0_MAX, T0_WHY
 
     p = subparsers.add_parser("diagram", help="brute-force bifurcation diagram, up and down, with the exact branches",
                               description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -103,7 +103,7 @@ def _figure_path(a, store):
 
 
 def run(a) -> int:
-    from .cli import _envelope, _json_out
+    from .cli import _envelope, _json_out, _show_progress
     from .cli_args import executor_kw
     from .diagram import run_sweep
     from .cli_args import model_params
@@ -118,13 +118,14 @@ def run(a) -> int:
     res = run_sweep(p, a.param, a.lo, a.hi, a.steps, r=r, both_ways=a.both_ways, starts=_starts(a), t0=a.t0,
                     settle=a.settle, extend=a.extend, samples=a.samples, m_max=a.m_max, rtol=a.rtol,
                     families=a.families, digits=a.digits, max_steps=a.max_steps, store=a.store, chunk=a.chunk,
-                    progress=a.progress or sys.stderr.isatty(), branches=not a.no_branches, **ex)
+                    progress=_show_progress(a), branches=not a.no_branches, **ex)
     figure = _figure_path(a, res["store"])
     plot(figure, res, p, a.param)
     head = {**p.as_dict(), **({"r": r} if a.r is not None else {})}
     head[a.param] = None  # swept: its values are under "values"
     if a.json:
         _json_out(_envelope("diagram", head, warnings=_warnings(res), param=a.param, values=res["values"],
+                            t0=res["spec"]["t0"],  # the phase of every start and strobe: replayable
                             settle=res["spec"]["settle"], samples=res["spec"]["samples"],
                             backend=res["spec"]["backend"], sweeps=res["sweeps"], branches=res["branches"],
                             refused=res["refused"], store=res["store"], figure=figure))
@@ -164,10 +165,15 @@ def _text(res, a, p, figure):
     for b in res["branches"] or []:
         stab = [q["stable"] for q in b["points"]]
         what = "stable" if all(stab) else "unstable" if not any(stab) else "stable and unstable"
+        # The range the branch covers: its points and events (round a fold the path turns
+        # back, so its first and last points are not its ends).
+        xs = [q["value"] for q in b["points"]] + [e["value"] for e in b["events"]]
         print(f"  branch {b['type']} ({b['seed']}): {len(b['points'])} exact points, {what}, "
-              f"{a.param} {b['points'][0]['value']:.8g} … {b['points'][-1]['value']:.8g}")
+              f"{a.param} from {min(xs):.8g} to {max(xs):.8g}")
         for e in b["events"]:
             print(f"    {e['kind']} at {a.param} = {e['exact']}")
+        for side, why in zip(("--from", "--to"), b.get("ends") or ()):
+            print(f"    end towards {side}: {why}")
     for q in res["refused"]:
         print(f"  not refined: {q['seed']} at {a.param} = {q['value']:.8g}: {q['reason']}")
     now = f"{res['computed']} of {res['segments']} segments computed now" + (
@@ -217,7 +223,7 @@ def plot(path, res, p, param):
         ax.plot(xs, ys, ".", ms=3 if sw["direction"] == "up" else 5, color=colours[sw["direction"]],
                 alpha=0.8 if sw["direction"] == "up" else 0.45, zorder=3 if sw["direction"] == "up" else 2)
         # No strobe points where the run chattered: a cross on the wall it was coming to rest on.
-        ch = [(q["value"], math.copysign(1.0, q["final"][0])) for q in sw["points"] if q["label"] == "chattering"]
+        ch = [(q["value"], math.copysign(1.0, q["final"]["y"])) for q in sw["points"] if q["label"] == "chattering"]
         if ch:
             ax.plot(*zip(*ch), "x", ms=5 if sw["direction"] == "up" else 7, color=colours[sw["direction"]],
                     alpha=0.8 if sw["direction"] == "up" else 0.45)

@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 
 from .errors import GearRattleError
 from .params import FIG17
 
-# Runs longer than this report progress to stderr (about once a second).
+# Runs longer than this show a progress bar (on a terminal, or with --progress).
 _PROGRESS_PERIODS = 2000
 # --plot draws at most this many periods (without --settle: the whole run, so longer runs
 # are refused before computing) from at most _PLOT_POINTS samples plus the events.
@@ -29,35 +28,40 @@ The verdict ("attractor") is one of:
                --rtol, with n+ / n- contacts (PWL) or impacts at +beta / -beta per m
                periods (Sec. 5.1);
   transient    not settled yet: the run is too short to decide;
-  other        not silent nor periodic, although the run is long enough;
-  undecided    the run stopped early (see "status").
+  chaotic      only when proven: the largest Lyapunov exponent's confidence interval
+               excludes 0, after a transient test;
+  undecided    none of these decided (the run stopped early, see "status", or it is
+               neither periodic nor provably chaotic); the reason says why.
 Transients die out like exp(-delta*t/2), i.e. over the damping time 2/delta periods
 (4e4 at Fig. 17), and shrinking to --rtol can take ~16 damping times. A run shorter
 than 3 damping times, or whose residual is still shrinking, is therefore called
 "transient", with the closest candidate orbit, its residual and an estimate of the
-periods still needed, rather than "other". --settle integrates until the verdict is
+periods still needed, rather than "undecided". --settle integrates until the verdict is
 no longer "transient" (the simulator does ~1e5 periods/s; the Fig. 17 start settles
 on P(20,7,0) after about 5.2e5 periods, in the PWL and the impacting model).
 
 Long runs go in chunks, each restarted from the previous chunk's exact final state;
-they report progress to stderr about once a second (never on stdout, so --json output
-stays clean). --json has the fields of earlier versions plus attractor_reason,
+they show a progress bar on stderr when it is a terminal or with --progress, and
+write nothing there otherwise (never on stdout, so --json output stays clean). --json has the fields of earlier versions plus attractor_reason,
 classification (period, counts, residual, decay rate, periods still needed), periods
 and, with --settle, settled."""
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     from .cli_args import HUGE, number, whole
-    from .simulation import M_MAX_MAX, PERIODS_MAX, T0_MAX, T0_WHY
+    from .cli_limits import M_MAX_MAX
+    from .params import PERIODS_MAX, T0_MAX, T0_WHY
 
     p = subparsers.add_parser(
         "simulate",
         help="integrate eq. (14) exactly, leg by leg, and classify the attractor",
         description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--delta", type=number("--delta", hi=HUGE), default=FIG17["delta"], help="damping δ > 0 (eq. 13)")
+    p.add_argument("--delta", type=number("--delta", hi=HUGE), default=FIG17["delta"],
+                   help=f"damping δ > 0 (eq. 13; default {FIG17['delta']:g})")
     p.add_argument("--eps", type=number("--eps", 0, strict=False, hi=HUGE), default=FIG17["eps"],
-                   help="forcing amplitude ε ≥ 0")
-    p.add_argument("--beta", type=number("--beta", hi=HUGE), default=FIG17["beta"], help="half backlash β > 0")
+                   help=f"forcing amplitude ε ≥ 0 (default {FIG17['eps']:g})")
+    p.add_argument("--beta", type=number("--beta", hi=HUGE), default=FIG17["beta"],
+                   help=f"half backlash β > 0 (default {FIG17['beta']:g})")
     p.add_argument("--kappa", type=number("--kappa", hi=HUGE, inf_ok=True), default=FIG17["kappa"],
                    help="contact stiffness κ > δ²/8 (eq. 13): the PWL model, the default here (κ = 1e8); "
                         "'inf' selects the impacting model")
@@ -82,14 +86,16 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--seed-orbit", metavar="ORBIT", default=None,
                    help="start on an analytic orbit instead of --y0/--v0/--t0: 'P(2,1,0) out', "
                         "'P(1,1,1) in' (exact solution of its gluing equations) or 'silent' (the "
-                        "permanent-contact sinusoid)")
+                        "permanent-contact sinusoid) (default: none)")
     p.add_argument("--plot", metavar="FILE", default=None,
                    help=f"write a PNG of y(t)/β (the whole run, at most {_PLOT_PERIODS:g} periods; "
-                        "with --settle: the last chunk only)")
+                        "with --settle: the last chunk only; default: no plot)")
     p.add_argument("--refine", action="store_true",
                    help="refine the periodic attractor P(m,n+,n-) into the exact orbit (the events of the "
                         "last m periods seed the engine of `gearrattle orbit`); --json adds an \"orbit\" object")
-    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.add_argument("--progress", action="store_true",
+                   help="a progress bar on stderr even when it is not a terminal (default: on a terminal only)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, even on a terminal")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=run)
     return p
@@ -187,7 +193,8 @@ def run(args) -> int:
         periods = args.periods
         long_run = args.settle or (periods is not None and periods > _PROGRESS_PERIODS)
         progress = None
-        if long_run and not args.quiet:
+        from .cli import _show_progress
+        if long_run and _show_progress(args):
             progress = _progress_sink()
         res = simulate_long(**kw, periods=periods, settle=args.settle,
                             keep=bool(args.plot) and not args.settle, progress=progress,
@@ -227,7 +234,8 @@ def run(args) -> int:
             return 2
         out["plot"] = args.plot
     if args.json:
-        print(json.dumps(out, indent=1, allow_nan=False, default=_json_default))
+        from .schema import dumps
+        print(dumps(out))
     else:
         t, y, v = t_f, y_f, v_f
         model = "impacting model" if kappa is None else f"PWL model, κ = {kappa:g}"
@@ -262,10 +270,7 @@ def _refine(tr, r):
 
 
 def _progress_sink():
-    """Where a long run's progress goes: one tqdm bar when stderr is a terminal, else the
-    once-a-second lines (logs keep them; stdout never gets any)."""
-    if not sys.stderr.isatty():
-        return lambda line: print(line, file=sys.stderr, flush=True)
+    """Where a long run's progress goes: one tqdm bar on stderr (stdout never gets any)."""
     import re
 
     from tqdm import tqdm
@@ -275,7 +280,6 @@ def _progress_sink():
         nonlocal bar
         mt = re.match(r"simulate: ([0-9.e+-]+)/([0-9.e+-]+) periods, (.*)", line)
         if not mt:
-            print(line, file=sys.stderr, flush=True)
             return
         done, total = float(mt.group(1)), float(mt.group(2))
         if bar is None:
@@ -286,14 +290,6 @@ def _progress_sink():
         if done >= total or not mt.group(3).split(" s: ")[-1].startswith("transient"):
             bar.close()
     return sink
-
-
-def _json_default(x):
-    """numpy scalars and mpf in the output are numbers (docs/json.md)."""
-    try:
-        return float(x)
-    except (TypeError, ValueError):
-        return str(x)
 
 
 def _dense(pieces):

@@ -128,7 +128,7 @@ DESIGN_CENSUS = {"starts": int, "seed": int, "t0": NUMBER, "y_range": [NUMBER], 
                                  "stable": Null(bool), "orbit": Null(ORBIT), "physical": Null(dict),
                                  "lyapunov?": NUMBER, "lyapunov_se?": NUMBER}],
                  "transients": {"count": int,
-                                "rattles": [{"start": int, "periods": NUMBER, "impacts": int,
+                                "rattles": [{"start": int, "y0": NUMBER, "v0": NUMBER, "periods": NUMBER, "impacts": int,
                                              "events_per_period": NUMBER, "speed_mean": Null(NUMBER),
                                              "speed_max": Null(NUMBER), "rattle_hz": NUMBER,
                                              "impact_speed_mean_mps": Null(NUMBER),
@@ -156,7 +156,10 @@ COMMANDS = {
     "design": {"silent": SILENT, "orbits": [ORBIT], "census": Null(DESIGN_CENSUS),
                "rattle": OneOf("yes", "transient", "possible", "not seen", "not run"), "verdict": str, "*": object},
     "compare": {"family": str, "period": int, "rows": [{"period": int, "phase": str, "pwl": Null(ORBIT),
-                                                       "impact": Null(ORBIT), "differences?": dict}],
+                                                       "impact": Null(ORBIT),
+                                                       # keyed by the difference, as written: data
+                                                       "differences?": {"*": {"value": Null(NUMBER),
+                                                                              "predicted": str}}}],
                 "note?": str},
     "errata": {"summary": {"*": int}, "rows": [{"equation": str, "printed": str, "derived": str,
                                                "evidence": str, "verdict": str, "kind": str,
@@ -174,17 +177,17 @@ COMMANDS = {
                                         "*": NUMBER}],
                             "end": str}},
     # basins (census.py): fractions per label, their 95 % Wilson intervals, one attractor per label.
-    "basins": {"grid": [int], "fractions": {"*": NUMBER}, "intervals": {"*": [NUMBER]},
-               "attractors": [{"label": str, "type": str, "orbit": Null(ORBIT), "lyapunov?": NUMBER,
+    "basins": {"grid": [int], "y_range": [NUMBER], "v_range": [NUMBER], "t0": NUMBER, "fractions": {"*": NUMBER}, "intervals": {"*": [NUMBER]},
+               "attractors": [{"label": str, "type": str, "orbit": Null(ORBIT), "differs?": str, "lyapunov?": NUMBER,
                                "lyapunov_se?": NUMBER, "capture?": {"radius": [NUMBER], "proven": [bool]}}],
                "undecided": int, "decided_by": {"*": int}, "store": str, "plot?": str},
     # diagram (diagram.py): brute-force sweeps (strobe samples per value) and the exact branches over them.
-    "diagram": {"param": OneOf("eps", "delta", "beta", "kappa", "r"), "values": [NUMBER], "settle": int,
+    "diagram": {"param": OneOf("eps", "delta", "beta", "kappa", "r"), "values": [NUMBER], "t0": NUMBER, "settle": int,
                 "samples": int, "backend": OneOf("kernel", "simulate"),
                 "sweeps": [{"direction": OneOf("up", "down"), "start": {"y0": NUMBER, "v0": NUMBER},
                             "points": [{"value": NUMBER, "y": [Null(NUMBER)], "v": [Null(NUMBER)], "label": str,
                                         "period": Null(int), "residual": Null(NUMBER), "periods": NUMBER,
-                                        "final": [NUMBER]}]}],
+                                        "final": {"t": Null(NUMBER), "y": NUMBER, "dy": NUMBER}}]}],
                 "branches": Null([{"type": str, "period": int, "seed": str, "start": NUMBER,
                                    "points": [{"value": NUMBER, "stable": bool, "y": [NUMBER], "v": [NUMBER],
                                                "multipliers": [[Null(NUMBER)]], "margin": Null(NUMBER)}],
@@ -351,6 +354,40 @@ def events(fam, x: dict, m: int, params) -> list[dict]:
             continue
         out.append({k: (float(v) if not isinstance(v, str) else v) for k, v in ev.items()})
     return sorted(out, key=lambda e: e["t"])
+
+
+#: One layout for every command's JSON: two-space indentation, plain UTF-8 (δ, not \u03b4).
+INDENT = 2
+
+
+def dumps(obj) -> str:
+    """``obj`` as the JSON text every command prints: standard JSON (NaN and ±inf become
+    null), :data:`INDENT`, UTF-8 characters as themselves; numpy scalars and arrays, mpmath
+    numbers and complex numbers ([re, im]) are written as numbers."""
+    import json
+    return json.dumps(_finite(obj), indent=INDENT, ensure_ascii=False, allow_nan=False, default=_plain)
+
+
+def _finite(obj):
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    return obj
+
+
+def _plain(x):
+    """What json cannot write itself: numpy and mpmath scalars, arrays, complex numbers."""
+    if hasattr(x, "tolist"):  # numpy scalars and arrays
+        return _finite(x.tolist())
+    if isinstance(x, complex) or (hasattr(x, "real") and hasattr(x, "imag")):
+        return [_finite(float(x.real)), _finite(float(x.imag))]
+    try:
+        return _finite(float(x))
+    except (TypeError, ValueError):
+        return str(x)
 
 
 def finite_or_none(x):
