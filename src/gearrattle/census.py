@@ -1012,7 +1012,6 @@ def basins(params: Params, grid, y_range, v_range, *, t0=0.0, r=1.0, store=None,
     the same one the labels still do not depend on the scheduling. ``backend``: a key of
     :data:`BACKENDS` (default: the compiled kernel when numba is installed); a chunk in a
     worker process runs the kernel on one thread, in-process on numba's default."""
-    import hashlib
     import json
 
     import xarray as xr
@@ -1033,8 +1032,8 @@ def basins(params: Params, grid, y_range, v_range, *, t0=0.0, r=1.0, store=None,
                 "grid": [ny, nv], "y_range": list(map(float, y_range)), "v_range": list(map(float, v_range)),
                 "rows_per_chunk": rows, "seed_grid": int(seed_grid)}
     if store is None:
-        h = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:10]
-        store = f"gearrattle-basins-{h}.zarr"
+        from .store import default_path
+        store = default_path("basins", identity)
     attrs = {"gearrattle_version": version(), "command": "basins", "model": params.model,
              **{k: ("inf" if v is None else v) for k, v in spec.items()}, "grid": [ny, nv],
              "description": "attractor census (census.py): code = chunk-local attractor index, "

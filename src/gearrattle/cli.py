@@ -611,7 +611,79 @@ def build_parser():
     return ap
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like Ctrl-C's KeyboardInterrupt so that every ``finally`` (the
+    executor's pool and cluster shutdown, the store's temporary folders) runs."""
+
+
+#: Exit codes of an interrupted command: 128 + the signal number, as a shell reports it.
+_EXIT = {"SIGINT": 130, "SIGTERM": 143}
+
+
+def _interrupt_handlers():
+    """Install SIGINT and SIGTERM handlers for one command; returns a function that
+    restores the previous ones. The first signal raises (KeyboardInterrupt, or
+    Terminated for SIGTERM) so that the command unwinds; a second one while it does
+    exits at once (what is left of the workers dies with this process: executor.py)."""
+    import signal
+    import threading
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+    seen = []
+
+    def handler(signum, frame):
+        name = "SIGTERM" if signum == signal.SIGTERM else "SIGINT"
+        if seen:
+            os_exit(_EXIT[seen[0]])
+        seen.append(name)
+        raise Terminated() if name == "SIGTERM" else KeyboardInterrupt()
+
+    def os_exit(code):
+        import os
+        try:
+            sys.stderr.flush()
+        finally:
+            os._exit(code)
+
+    old = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    for s in old:
+        signal.signal(s, handler)
+
+    def restore():
+        for s, h in old.items():
+            signal.signal(s, h if h is not None else signal.SIG_DFL)
+    return restore
+
+
+def _interrupted(a, exc) -> int:
+    """The one line an interrupted command prints, and its exit code (130 SIGINT, 143 SIGTERM)."""
+    store = sys.modules.get("gearrattle.store")
+    opened = list(getattr(store, "OPENED", ()) or ())
+    if opened and getattr(a, "store", None) is not None:
+        msg = "interrupted; rerun with the same --store to resume"
+    elif opened:
+        msg = f"interrupted; rerun the same command to resume (store {opened[-1]})"
+    else:
+        msg = "interrupted"
+    try:
+        print(f"gearrattle {a.command}: {msg}", file=sys.stderr, flush=True)
+    except (OSError, ValueError):
+        pass
+    return 143 if isinstance(exc, Terminated) else 130
+
+
 def main(argv=None) -> int:
+    restore = _interrupt_handlers()
+    try:
+        return _main(argv)
+    except KeyboardInterrupt as exc:  # raised before a command was chosen (parsing, imports)
+        print("gearrattle: interrupted", file=sys.stderr, flush=True)
+        return 143 if isinstance(exc, Terminated) else 130
+    finally:
+        restore()
+
+
+def _main(argv=None) -> int:
     ap = build_parser()
     argv = sys.argv[1:] if argv is None else argv
     if not argv:
@@ -623,6 +695,8 @@ def main(argv=None) -> int:
     from .errors import GearRattleError
     try:
         return int(a.func(a) or 0)
+    except KeyboardInterrupt as exc:
+        return _interrupted(a, exc)
     except GearRattleError as exc:
         print(f"gearrattle {a.command}: error: {exc}", file=sys.stderr)
         return 2

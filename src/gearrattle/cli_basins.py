@@ -72,7 +72,7 @@ def sweep_args(p):
                    help="budget of forcing periods per start, in (0, 1e7] (default 10 damping times, 20/δ)")
     p.add_argument("--m-max", type=whole("--m-max", 1, 200), default=24, help="largest period tried, 1..200 (default 24)")
     p.add_argument("--store", metavar="PATH", default=None,
-                   help="zarr store (default: gearrattle-<command>-<hash>.zarr here, named by the sweep's definition)")
+                   help="zarr store (default: gearrattle-<command>-<hash>.zarr in the user cache, $XDG_CACHE_HOME/gearrattle or ~/.cache/gearrattle, printed on stderr)")
     executor_options(p, "chunks of grid rows")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
 

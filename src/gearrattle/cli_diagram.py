@@ -77,7 +77,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--max-steps", type=whole("--max-steps", 1, 100_000), default=80,
                    help="continuation steps per branch and direction (1..100000, default 80)")
     p.add_argument("--store", metavar="PATH", default=None,
-                   help="zarr store (default: gearrattle-diagram-<hash>.zarr here, named by the sweep's definition)")
+                   help="zarr store (default: gearrattle-diagram-<hash>.zarr in the user cache, $XDG_CACHE_HOME/gearrattle or ~/.cache/gearrattle, printed on stderr)")
     p.add_argument("--chunk", type=whole("--chunk", 1, 100_000), default=None, metavar="N",
                    help="values per stored segment (default: an eighth of --steps)")
     executor_options(p, "sweeps and branches")

@@ -346,7 +346,6 @@ def run_sweep(params: Params, param: str, lo: float, hi: float, steps: int, *, r
     hi (and back with ``both_ways``) from each start (y0, v0) at phase t0 (v0 None: 2πδ),
     then the exact branches. Returns values, sweeps (one per start and direction, with
     per-value samples and labels), branches, the store path and what was computed."""
-    import hashlib
     import json
 
     import xarray as xr
@@ -393,8 +392,8 @@ def run_sweep(params: Params, param: str, lo: float, hi: float, steps: int, *, r
     chunk = int(chunk or max(1, math.ceil(n / 8)))
     identity = _identity(spec, values, sweeps, chunk)
     if store is None:
-        h = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:10]
-        store = f"gearrattle-diagram-{h}.zarr"
+        from .store import default_path
+        store = default_path("diagram", identity)
     S = len(sweeps)
     attrs = {"gearrattle_version": version(), "command": "diagram", "model": params.model,
              **{k: ("inf" if v is None else v) for k, v in spec.items()},
@@ -486,7 +485,7 @@ def run_sweep(params: Params, param: str, lo: float, hi: float, steps: int, *, r
         if bar is not None:
             bar.close()
         if cluster is not None:
-            cluster.close()
+            executor.close_cluster(cluster)
     return {"values": [float(x) for x in values], "sweeps": out_sweeps, "branches": brs, "refused": refused,
             "store": st.path, "spec": spec, "segments": total, "computed": computed, "branches_computed": found}
 

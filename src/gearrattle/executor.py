@@ -5,9 +5,10 @@ result to ``on_result(key, result)`` as it completes (in completion order; the c
 writes it to the store there, so a killed sweep keeps every finished chunk). Back ends:
 
 * in-process (default): one task after the other;
-* ``workers=N`` (N ≥ 2): N local processes (``concurrent.futures``, forkserver start
+* ``workers=N`` (N ≥ 2): N local processes (``concurrent.futures``, spawn start
   method: a process that already ran the compiled kernel on numba's OpenMP threads
-  cannot fork safely, and the fork server is started clean);
+  cannot fork safely; spawned workers are children of this process, with no fork
+  server between, so that they can be tied to it — see *Processes* below);
 * ``scheduler="tcp://HOST:PORT"``: an existing Dask distributed scheduler;
   ``scheduler="local"``: a Dask ``LocalCluster`` of ``workers`` workers (default 2;
   with ``dask_processes=False`` one worker thread in this process: threads would share
@@ -15,15 +16,31 @@ writes it to the store there, so a killed sweep keeps every finished chunk). Bac
 
 Dask and distributed are imported only when a scheduler is asked for. A progress bar
 (tqdm, on stderr) shows the chunks done and the time left.
+
+**Processes.** No process outlives the sweep. Local workers ignore SIGINT (a Ctrl-C
+reaches the whole process group; only this process reports it) and die with this
+process (Linux: ``PR_SET_PDEATHSIG``; elsewhere a thread watching the parent id), so
+that even a SIGKILL of this process leaves none behind; SIGINT is blocked while they
+are started, so that none sees it before its initializer runs. When the sweep stops
+for any reason (an interrupt, an error in ``on_result``) the queued tasks are
+cancelled, the workers terminated and joined before the exception goes on; on a normal
+end the pool is shut down and joined. A ``LocalCluster`` is started with SIGINT blocked
+likewise and closed (its workers with it) in a ``finally``.
 """
 
 from __future__ import annotations
 
+import os
+import signal
 import sys
+from contextlib import contextmanager
 
 from .errors import GearRattleError
 
-__all__ = ["run_tasks", "describe"]
+__all__ = ["run_tasks", "describe", "die_with_parent"]
+
+#: What to say when dask.distributed is missing (the one extra of the package).
+NEED_CLUSTER = "the Dask scheduler needs the 'cluster' extra: pip install -e '.[cluster]'"
 
 
 def describe(workers: int = 1, scheduler: str | None = None) -> str:
@@ -51,10 +68,79 @@ def local_cluster(workers, processes=True):
     try:
         from distributed import LocalCluster
     except ImportError:
-        raise GearRattleError("--scheduler needs dask and distributed: pip install 'gearrattle[sweep]'") from None
+        raise GearRattleError(NEED_CLUSTER) from None
     n = max(int(workers), 1) if processes else 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=None)
+    with sigint_blocked():  # its loop thread and worker processes inherit the mask
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=None)
     return cluster, cluster.scheduler_address
+
+
+def close_cluster(cluster):
+    """Close a LocalCluster and its workers, quietly (an interrupted close logs the
+    workers it had to kill, which the user has not asked about)."""
+    import logging
+    quiet = [logging.getLogger(n) for n in ("distributed", "distributed.nanny", "distributed.worker",
+                                            "distributed.scheduler", "distributed.core", "tornado")]
+    levels = [lg.level for lg in quiet]
+    for lg in quiet:
+        lg.setLevel(logging.CRITICAL)
+    try:
+        cluster.close(timeout=10)
+    except Exception:  # noqa: BLE001  (a half-started cluster: what is left dies with us)
+        pass
+    finally:
+        for lg, lv in zip(quiet, levels):
+            lg.setLevel(lv)
+
+
+@contextmanager
+def sigint_blocked():
+    """Block SIGINT in this thread while processes (or threads that start processes)
+    are created: they inherit the mask, so a Ctrl-C during their start-up is not seen
+    by them; one that arrives meanwhile is delivered here when the block ends."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def die_with_parent():
+    """Tie this process to its parent: when the parent ends (even by SIGKILL) this one
+    is killed. Linux: prctl(PR_SET_PDEATHSIG, SIGKILL); elsewhere a daemon thread polls
+    the parent's id. Checks afterwards that the parent is still there (it may have
+    died before the call)."""
+    ppid = os.getppid()
+    armed = False
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+            libc = ctypes.CDLL(None, use_errno=True)
+            armed = libc.prctl(1, int(signal.SIGKILL), 0, 0, 0) == 0  # PR_SET_PDEATHSIG = 1
+        except (OSError, AttributeError):
+            armed = False
+    if not armed:
+        import threading
+        import time
+
+        def watch():
+            while os.getppid() == ppid:
+                time.sleep(0.5)
+            os._exit(1)
+        threading.Thread(target=watch, daemon=True, name="gearrattle-parent-watch").start()
+    if os.getppid() != ppid:
+        os._exit(1)
+
+
+def _worker_init():
+    """Initializer of the local workers: Ctrl-C is the parent's to report (it stops the
+    workers itself), SIGTERM ends a worker at once, and a worker dies with its parent."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    die_with_parent()
 
 
 def run_tasks(fn, tasks, on_result, *, workers: int = 1, scheduler: str | None = None,
@@ -83,31 +169,55 @@ def _run_pool(fn, tasks, on_result, workers, bar):
     import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("forkserver")) as ex:
-        # Keep only a few tasks queued beyond the workers, so that a stop loses little.
-        pending, queue = {}, list(tasks)
-        try:
-            while queue or pending:
+    ex = ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=mp.get_context("spawn"),
+                             initializer=_worker_init)
+    # Keep only a few tasks queued beyond the workers, so that a stop loses little.
+    pending, queue = {}, list(tasks)
+    try:
+        while queue or pending:
+            with sigint_blocked():  # submit() starts the workers (on demand)
                 while queue and len(pending) < 2 * workers:
                     key, args = queue.pop(0)
                     pending[ex.submit(fn, *args)] = key
-                fin, _ = wait(pending, return_when=FIRST_COMPLETED)
-                for f in sorted(fin, key=lambda f: str(pending[f])):
-                    key = pending.pop(f)
-                    on_result(key, f.result())
-                    if bar is not None:
-                        bar.update()
-        except BaseException:
-            for f in pending:
-                f.cancel()
-            raise
+            fin, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for f in sorted(fin, key=lambda f: str(pending[f])):
+                key = pending.pop(f)
+                on_result(key, f.result())
+                if bar is not None:
+                    bar.update()
+    except BaseException:
+        _stop_pool(ex, pending)
+        raise
+    ex.shutdown(wait=True)
+
+
+def _stop_pool(ex, pending):
+    """Cancel what is queued, terminate the workers (a running task is not waited for)
+    and join them, so that the exception that stopped the sweep leaves no process."""
+    for f in pending:
+        f.cancel()
+    # ProcessPoolExecutor has no public way to stop running tasks before Python 3.14
+    # (terminate_workers); its _processes maps pid -> Process.
+    procs = list((getattr(ex, "_processes", None) or {}).values())
+    if hasattr(ex, "terminate_workers"):
+        ex.terminate_workers()
+    else:
+        for p in procs:
+            if p.is_alive():
+                p.terminate()
+    for p in procs:
+        p.join(5)
+        if p.is_alive():
+            p.kill()
+            p.join(5)
+    ex.shutdown(wait=True, cancel_futures=True)
 
 
 def _run_dask(fn, tasks, on_result, workers, scheduler, processes, bar):
     try:
         from distributed import Client, as_completed
     except ImportError:
-        raise GearRattleError("--scheduler needs dask and distributed: pip install 'gearrattle[sweep]'") from None
+        raise GearRattleError(NEED_CLUSTER) from None
     cluster = None
     try:
         if scheduler == "local":
@@ -132,4 +242,4 @@ def _run_dask(fn, tasks, on_result, workers, scheduler, processes, bar):
                 raise
     finally:
         if cluster is not None:
-            cluster.close()
+            close_cluster(cluster)

@@ -10,6 +10,12 @@ written only once its marker exists: a sweep killed during a write recomputes th
 chunk, and a sweep started again with the same command skips every chunk it finds.
 A store made by a different command (other parameters, grid or settings) is refused.
 
+A sweep given no store path gets :func:`default_path`: a folder named by the sweep's
+definition in the user's cache (``$XDG_CACHE_HOME/gearrattle``, else
+``~/.cache/gearrattle``; ``GEARRATTLE_CACHE`` overrides both), never the current
+directory, and the path is printed on stderr once, so that the user can find it (and
+delete it). Running the same command again finds the same folder and resumes.
+
 xarray and zarr are imported only here, when a store is used.
 """
 
@@ -23,7 +29,10 @@ import numpy as np
 
 from .errors import GearRattleError
 
-__all__ = ["SweepStore"]
+__all__ = ["SweepStore", "default_path", "cache_dir"]
+
+#: Paths of the stores this process opened, in order (cli.main's interrupt message names them).
+OPENED: list[str] = []
 
 _MARKS = ".gearrattle"
 _SIDE = "side-"  # markers of values that are not chunks
@@ -37,8 +46,37 @@ def _need():
         import xarray as xr
         import zarr  # noqa: F401
     except ImportError:
-        raise GearRattleError("--store needs xarray and zarr: pip install 'gearrattle[sweep]'") from None
+        raise GearRattleError("the sweep store needs xarray and zarr (dependencies of gearrattle): "
+                              "pip install -e .") from None
     return xr
+
+
+def cache_dir() -> str:
+    """The user cache folder of default stores: $GEARRATTLE_CACHE, else
+    $XDG_CACHE_HOME/gearrattle, else ~/.cache/gearrattle."""
+    own = os.environ.get("GEARRATTLE_CACHE")
+    if own:
+        return os.path.abspath(os.path.expanduser(own))
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(os.path.abspath(base), "gearrattle")
+
+
+def default_path(command: str, identity: dict, announce: bool = True) -> str:
+    """The store of a sweep given none: gearrattle-<command>-<hash of identity>.zarr in
+    :func:`cache_dir` (created), announced on stderr with ``announce``."""
+    import hashlib
+    import sys
+    h = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:10]
+    folder = cache_dir()
+    try:
+        os.makedirs(folder, exist_ok=True)
+    except OSError as exc:
+        raise GearRattleError(f"the default store folder {folder!r} cannot be made ({exc.strerror or exc}): "
+                              "give a store path (--store PATH)") from None
+    path = os.path.join(folder, f"gearrattle-{command}-{h}.zarr")
+    if announce:
+        print(f"gearrattle {command}: store {path} (default; --store PATH to choose)", file=sys.stderr, flush=True)
+    return path
 
 
 class SweepStore:
@@ -51,6 +89,7 @@ class SweepStore:
         self.path = os.path.abspath(path)
         self.identity = json.loads(json.dumps(identity))
         marks = os.path.join(self.path, _MARKS)
+        OPENED.append(self.path)
         if os.path.exists(self.path):
             try:
                 with open(os.path.join(marks, "identity.json")) as fh:
