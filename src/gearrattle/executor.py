@@ -22,10 +22,10 @@ reaches the whole process group; only this process reports it) and die with this
 process (Linux: ``PR_SET_PDEATHSIG``; elsewhere a thread watching the parent id), so
 that even a SIGKILL of this process leaves none behind; SIGINT is blocked while they
 are started, so that none sees it before its initializer runs. When the sweep stops
-for any reason (an interrupt, an error in ``on_result``) the queued tasks are
-cancelled, the workers terminated and joined before the exception goes on; on a normal
-end the pool is shut down and joined. A ``LocalCluster`` is started with SIGINT blocked
-likewise and closed (its workers with it) in a ``finally``.
+for any reason (an interrupt, an error in ``on_result``) the workers are terminated
+and joined (what was queued is dropped with them) before the exception goes on; on a normal
+end the pool is shut down and joined. A ``LocalCluster`` is started with SIGINT ignored
+(:func:`sigint_ignored`) and closed, its workers with it, in a ``finally``.
 """
 
 from __future__ import annotations
@@ -70,9 +70,38 @@ def local_cluster(workers, processes=True):
     except ImportError:
         raise GearRattleError(NEED_CLUSTER) from None
     n = max(int(workers), 1) if processes else 1
-    with sigint_blocked():  # its loop thread and worker processes inherit the mask
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=None)
+    with sigint_ignored():  # the worker processes inherit SIG_IGN (see sigint_ignored)
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=None,
+                               preload=[__name__])  # dask_setup below, in each worker
     return cluster, cluster.scheduler_address
+
+
+def dask_setup(worker):
+    """Run by distributed in each worker of :func:`local_cluster` (its preload): a sweep
+    stopped by an interrupt closes the cluster with tasks still running, and each
+    worker would log a warning per task it drops; what the user sees is the one line of
+    cli.main."""
+    import logging
+    logging.getLogger("distributed.worker.state_machine").setLevel(logging.ERROR)
+
+
+@contextmanager
+def sigint_ignored():
+    """SIGINT ignored (SIG_IGN, which survives exec) while a LocalCluster starts: its
+    nannies spawn the worker processes from threads of their own, which a signal mask
+    of this thread does not reach, and a worker that inherits SIG_IGN installs no
+    KeyboardInterrupt handler (Python) nor asyncio's, so that a Ctrl-C reaching the
+    whole process group is reported by this process alone, not by one traceback per
+    worker. A Ctrl-C during those seconds of start-up is lost (the next one counts)."""
+    import threading
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old if old is not None else signal.SIG_DFL)
 
 
 def close_cluster(cluster):
@@ -192,10 +221,11 @@ def _run_pool(fn, tasks, on_result, workers, bar):
 
 
 def _stop_pool(ex, pending):
-    """Cancel what is queued, terminate the workers (a running task is not waited for)
-    and join them, so that the exception that stopped the sweep leaves no process."""
-    for f in pending:
-        f.cancel()
+    """Terminate the workers (a running task is not waited for) and join them, so that
+    the exception that stopped the sweep leaves no process. The queued futures are not
+    cancelled here: the pool's manager thread marks every pending one broken when it
+    sees the workers gone, and on Python 3.11 it raises InvalidStateError (a traceback
+    on stderr) for one that was cancelled meanwhile."""
     # ProcessPoolExecutor has no public way to stop running tasks before Python 3.14
     # (terminate_workers); its _processes maps pid -> Process.
     procs = list((getattr(ex, "_processes", None) or {}).values())
@@ -210,7 +240,7 @@ def _stop_pool(ex, pending):
         if p.is_alive():
             p.kill()
             p.join(5)
-    ex.shutdown(wait=True, cancel_futures=True)
+    ex.shutdown(wait=True)
 
 
 def _run_dask(fn, tasks, on_result, workers, scheduler, processes, bar):
@@ -238,7 +268,11 @@ def _run_dask(fn, tasks, on_result, workers, scheduler, processes, bar):
                     if bar is not None:
                         bar.update()
             except BaseException:
-                client.cancel(list(futs))
+                # A shared scheduler is told to drop this sweep's tasks; our own cluster
+                # is closed below with its workers (cancelling first only makes each
+                # worker log the tasks it dropped).
+                if cluster is None:
+                    client.cancel(list(futs))
                 raise
     finally:
         if cluster is not None:
