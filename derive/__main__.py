@@ -7,7 +7,10 @@ ERRATA.md (the paper's printed formulas against the derivation).
 
 The families are independent sympy computations, so they run in worker processes
 (one per core, longest first); their results are put back in FAMILIES order, so the
-output does not depend on which worker finished first.
+output does not depend on which worker finished first. The workers ignore SIGINT (a
+Ctrl-C of `make derive` reaches the whole process group: this process alone reports it)
+and die with this process (Linux: PR_SET_PDEATHSIG); Ctrl-C or SIGTERM ends the run
+with one line and exit 130 / 143, the pool terminated.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ import difflib
 import importlib
 import multiprocessing
 import os
+import signal
 import sys
 import tempfile
 import time
@@ -43,6 +47,41 @@ def _build(name: str):
     return name, [m.name for m in b.modules], files, b.report, b.errata, time.perf_counter() - t0
 
 
+def _die_with_parent():
+    """Linux: be killed when the parent ends, even by SIGKILL (prctl PR_SET_PDEATHSIG);
+    elsewhere a daemon thread polls the parent's id."""
+    ppid = os.getppid()
+    armed = False
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+            armed = ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL), 0, 0, 0) == 0
+        except (OSError, AttributeError):
+            armed = False
+    if not armed:
+        import threading
+
+        def watch():
+            while os.getppid() == ppid:
+                time.sleep(0.5)
+            os._exit(1)
+        threading.Thread(target=watch, daemon=True).start()
+    if os.getppid() != ppid:
+        os._exit(1)
+
+
+def _worker_init():
+    """Pool initializer: Ctrl-C is the parent's to report, SIGTERM (Pool.terminate) ends
+    a worker at once, and a worker dies with the parent."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _die_with_parent()
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like KeyboardInterrupt so that the pool is terminated on the way out."""
+
+
 def run_all(progress=print, jobs: int | None = None):
     """Every family's (module names, rendered files, report lines, errata rows), in FAMILIES order."""
     jobs = jobs or min(len(os.sched_getaffinity(0)), len(FAMILIES))
@@ -50,7 +89,8 @@ def run_all(progress=print, jobs: int | None = None):
     done = {}
     if jobs > 1:
         # fork: the workers inherit this interpreter (and its hash seed, see tests/test_derive.py).
-        with multiprocessing.get_context("fork").Pool(jobs) as pool:
+        # The pool's __exit__ terminates and joins its workers, also on an interrupt.
+        with multiprocessing.get_context("fork").Pool(jobs, initializer=_worker_init) as pool:
             for res in pool.imap_unordered(_build, order):
                 done[res[0]] = res
                 progress(f"derive: {res[0]} done in {res[-1]:.1f} s")
@@ -127,6 +167,19 @@ def check(target: Path, jobs: int | None = None) -> int:
 
 
 def main(argv=None) -> int:
+    def term(signum, frame):
+        raise _Terminated()
+    old = signal.signal(signal.SIGTERM, term)
+    try:
+        return _main(argv)
+    except KeyboardInterrupt as exc:
+        print("derive: interrupted", file=sys.stderr, flush=True)
+        return 143 if isinstance(exc, _Terminated) else 130
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
+def _main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m derive", description=__doc__)
     ap.add_argument("--out", type=Path, help="write the generated tree here")
     ap.add_argument("--check", type=Path, help="regenerate into a temporary folder and diff against this tree")
