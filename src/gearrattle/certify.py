@@ -73,9 +73,9 @@ MAX_PIECES = 4000  # pieces per leg
 def _flint():
     try:
         import flint
-    except ImportError:  # pragma: no cover - the optional extra
+    except ImportError:  # pragma: no cover - a dependency, missing only from a broken install
         from .errors import GearRattleError
-        raise GearRattleError("certificates need python-flint: pip install 'gearrattle[certify]'") from None
+        raise GearRattleError("certificates need python-flint (a dependency of gearrattle): pip install -e .") from None
     return flint
 
 

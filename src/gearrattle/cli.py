@@ -694,6 +694,9 @@ def _main(argv=None) -> int:
         return 2
     from .errors import GearRattleError
     try:
+        if getattr(a, "scheduler", None):
+            from .executor import require_cluster
+            require_cluster()  # one line naming the extra, before any work
         return int(a.func(a) or 0)
     except KeyboardInterrupt as exc:
         return _interrupted(a, exc)

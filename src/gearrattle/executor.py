@@ -49,6 +49,15 @@ def describe(workers: int = 1, scheduler: str | None = None) -> str:
     return "in-process" if workers <= 1 else f"{workers} local processes"
 
 
+def require_cluster():
+    """GearRattleError naming the 'cluster' extra unless dask.distributed imports (call it
+    before any work when a scheduler is asked for)."""
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        raise GearRattleError(NEED_CLUSTER) from None
+
+
 def progress_bar(total, done, progress, desc, unit="chunk"):
     """A tqdm bar on stderr (with the time left) for ``total`` units, ``done`` of them
     finished earlier; None without ``progress``."""
