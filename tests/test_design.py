@@ -81,8 +81,11 @@ def test_tiny_backlash_gearbox_reports_the_rattle():
     assert c["starts"] == 4 and c["periods"] == 32 and c["fractions"]["undecided"] == 1.0
     u = c["undecided"]
     assert u["count"] == 4 and u["still_rattling"] == 4 and u["still_rattling_interval"][0] > 0.4
-    assert all(x["rattling"] and x["rattle_hz"] > 100 and x["impact_speed_mean_mps"] > 1e-4 for x in u["probes"])
-    assert c["v_range"][1] == pytest.approx(4 * math.pi / 3000 + 2 * d["params"]["eps"] / math.pi)
+    assert all(x["rattling"] and x["rattle_hz"] > 100 and x["impact_speed_mean_mps"] > 1e-5 for x in u["probes"])
+    # The starts' speed bound: the free flight through the backlash from relative rest
+    # (design.start_speed_bound), here far below one revolution's impulse 4πδ + 2ε/π.
+    assert c["start_speed"]["bound"] == "gap" and c["v_range"][1] == pytest.approx(c["start_speed"]["gap"])
+    assert c["v_range"][1] < 0.05 * (4 * math.pi / 3000 + 2 * d["params"]["eps"] / math.pi)
     t = run(*GEARBOX, *SHORT, "--periods", "32")  # text, derived forcing: the same gearbox rattles
     assert t.returncode == 0, t.stderr
     assert "Verdict: The gears rattle" in t.stdout and "still rattling" in t.stdout
@@ -127,11 +130,64 @@ def test_census_labels_do_not_depend_on_the_executor():
         d = json.loads(r.stdout)
         c = d.pop("census")
         assert c["chunks"] == 4
-        outs.append((d, {k: v for k, v in c.items() if k not in ("executor", "seconds")}))
+        # (timings differ between runs: the pilot's estimate, the event rate, refinement seconds)
+        c["unrefined"] = [{k: v for k, v in u.items() if k != "seconds"} for u in c["unrefined"]]
+        outs.append((d, {k: v for k, v in c.items() if k not in ("executor", "seconds", "estimate", "events_per_s")}))
     assert outs[0] == outs[1]
     assert outs[1][1]["starts"] == 16
     (ylo, yhi), (vlo, vhi) = start_box(Params(1.0, 0.1, 0.5, 100.0))
-    assert (ylo, yhi) == (-0.5, 0.5) and vhi == -vlo == pytest.approx(4 * math.pi + 0.2 / math.pi)
+    assert (ylo, yhi) == (-0.5, 0.5) and vhi == -vlo
+    assert start_box(Params(1.0, 0.1, 0.5, 100.0), start_speed=0.25)[1] == (-0.25, 0.25)
+
+
+@pytest.mark.parametrize("delta,eps,beta", [(1.0, 0.1, 0.5), (200.0, 0.0526, 1e-4 / 0.06), (1 / 3000, 9.6e-5, 1e-7),
+                                            (5e-5, 1.03e-4, 6e-4), (1e-2, 0.3, 0.12)])
+def test_start_speed_bound_is_the_free_flight_through_the_backlash(delta, eps, beta):
+    # V_gap: from relative rest, the largest forcing F = 4πδ + ε against the damping, across
+    # 2β. Integrate u' = F − δu, y' = u (scipy, tight tolerances) to y = 2β: the speed there.
+    from scipy.integrate import solve_ivp
+
+    from gearrattle.design import start_speed_bound
+    from gearrattle.params import Params
+    b = start_speed_bound(Params(delta, eps, beta, None))
+    F = 4 * math.pi * delta + eps
+    hit = lambda t, z: z[0] - 2 * beta  # noqa: E731
+    hit.terminal = True
+    sol = solve_ivp(lambda t, z: [z[1], F - delta * z[1]], (0, 1e6), [0.0, 0.0], events=hit, rtol=1e-12,
+                    atol=1e-14 * beta, method="DOP853")
+    assert sol.t_events[0].size == 1
+    assert b["gap"] == pytest.approx(sol.y_events[0][0][1], rel=1e-8)
+    assert b["gap"] < F / delta  # never above the terminal speed
+    assert b["revolution"] == pytest.approx(4 * math.pi * delta + 2 * eps / math.pi)
+    assert b["V"] == min(b["gap"], b["revolution"]) and b["by"] == ("gap" if b["gap"] <= b["revolution"] else "revolution")
+
+
+def test_well_damped_pair_starts_at_physical_speeds():
+    # issue 16: I = 1e-3 kg·m², c = 10 N·m·s/rad, 30 mm, 3000 rpm, 20/20 µm, j = 0.1 mm. The
+    # old box |y'| ≤ 4πδ + 2ε/π reached 3.8e3 m/s at the pitch line; the free flight through
+    # the 0.1 mm backlash allows 5.49 m/s.
+    from gearrattle.design import start_speed_bound
+    from gearrattle.params import Params
+    si = dict(inertia=1e-3, damping=10.0, mesh_stiffness=3e8, pitch_radius=0.03, speed=50.0, ecc_x=20e-6,
+              ecc_y=20e-6, ecc_phase=math.pi, backlash=1e-4)
+    nd = from_physical(**si)
+    b = start_speed_bound(Params(nd["delta"], nd["eps"], nd["beta"], nd["kappa"]))
+    g = Gearbox(**si)
+    assert g.speed_mps(b["revolution"]) > 3.7e3 and g.speed_mps(b["V"]) == pytest.approx(5.492, rel=1e-3)
+
+
+def test_high_damping_names_the_physical_limit(capsys):
+    # κ > δ²/8 (eq. 29) in the gear pair's units: c < 2√2·r·√(k_m·I), whatever the speed.
+    from gearrattle.cli import main
+    from gearrattle.design import max_damping
+    c_max = max_damping(0.01, 1e8, 0.05)
+    assert c_max == pytest.approx(2 * math.sqrt(2) * 0.05 * math.sqrt(1e8 * 0.01))
+    with pytest.raises(GearRattleError, match=r"damping c = .* N·m·s/rad .* c < 2√2·r·√\(k_m·I\) = 141\.421"):
+        from_physical(**(SI | dict(damping=1.01 * c_max)))
+    from_physical(**(SI | dict(damping=0.99 * c_max)))  # just below: accepted
+    assert main(["design", *_replace("--damping", str(1.01 * c_max)), "--no-census"]) == 2
+    err = capsys.readouterr().err
+    assert "N·m·s/rad" in err and "kappa" not in err and "delta²" not in err and err.count("\n") == 1
 
 
 @pytest.mark.parametrize("extra,name", [(["--starts", "0"], "--starts"), (["--periods", "5"], "periods"),

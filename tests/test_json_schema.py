@@ -64,8 +64,6 @@ def test_every_json_command_is_covered():
 @pytest.mark.parametrize("argv", [a for cases in CASES.values() for a in cases], ids=lambda a: " ".join(a[:3]))
 def test_command_follows_the_schema(capsys, tmp_path, argv):
     d = run_json(capsys, [a.replace("TMP", str(tmp_path)) for a in argv])
-    if argv[0] == "design" and "command" not in d:
-        pytest.xfail("design is not yet on the common envelope (cli._envelope)")
     assert d["command"] == argv[0]
     errs = schema.validate(d)
     assert not errs, "\n".join(errs[:20])

@@ -403,6 +403,16 @@ class _Refiner:
     def __init__(self, params: Params, r: float, scale):
         self.p, self.r, self.scale = params, r, scale
         self.failed = []  # (m, point): seeds the engine refused or found unstable
+        # Every candidate the engine did not turn into a stable attractor, as data (the
+        # chunk's "unrefined"): m, the seed (t, y, y'), reason ("no root", "wandered", an
+        # admissibility reason, or "unstable" with its multipliers), message, seconds.
+        self.refused = []
+
+    def _refuse(self, m, t, y, v, reason, message, t1, **extra):
+        import time
+        self.failed.append((m, np.array([y, v])))
+        self.refused.append({"m": int(m), "t": float(t), "y": float(y), "v": float(v), "reason": str(reason),
+                             "message": str(message), "seconds": time.time() - t1, **extra})
 
     def _sim(self, t0, y, v, periods):
         from .simulation import simulate
@@ -423,8 +433,8 @@ class _Refiner:
         t1 = time.time()
         try:
             orb = refine(self.p, float(y), float(v), float(t), int(m), r=self.r, digits=_DIGITS)
-        except GearRattleError:
-            self.failed.append((m, np.array([y, v])))
+        except GearRattleError as exc:
+            self._refuse(m, t, y, v, getattr(exc, "reason", "refused"), exc, t1)
             return None
         sy, sv = (float(z) for z in orb.strobe())
         ph = float(orb.t0)
@@ -437,7 +447,9 @@ class _Refiner:
                 return self.attractor(t, y, v, d)
         a = Attractor(type=str(orb.type), m=m, points=pts, orbit=orb.as_json(), stable=bool(orb.stable))
         if not orb.stable:
-            self.failed.append((m, np.array([y, v])))
+            self._refuse(m, t, y, v, "unstable", f"{orb.type} is unstable (|λ| = "
+                         f"{max(abs(z) for z in orb.multipliers):.6g}): a saddle the start passed, not an attractor",
+                         t1, type=str(orb.type), multipliers=[[z.real, z.imag] for z in orb.multipliers])
             return None
         a.radius, a.frames, a.proven = self._neighbourhoods(ph, pts, m, orb)
         a.seconds = time.time() - t1
@@ -913,7 +925,8 @@ def census_chunk(spec: dict, y0, v0) -> dict:
     return {"code": code, "how": how, "periods": ran, "final": np.stack([y, v], axis=1),
             "samples": samples, "attractors": [a.as_dict() for a in atts],
             "last_event": np.where(np.isfinite(last_ev), last_ev, np.nan), "events": n_ev, "hits": n_hit,
-            "speed_mean": mean, "speed_max": np.where(np.isfinite(v_max) & (n_hit > 0), v_max, np.nan)}
+            "speed_mean": mean, "speed_max": np.where(np.isfinite(v_max) & (n_hit > 0), v_max, np.nan),
+            "unrefined": ref.refused}
 
 
 # -- merging chunks -----------------------------------------------------------------------

@@ -23,8 +23,11 @@ eq. (14) by eqs. (2)-(3), (9), (13) (identical shafts, equal pitch radii r):
 Then: does the silent (permanent-contact) solution exist (eq. 22); which stable rattling
 orbits P(m,1,0)/P(m,1,1) with m <= --m-max exist (exact, verified: what those two families
 contain, nothing more); and the answer, from the ATTRACTOR CENSUS (census.py) of --starts
-seeded random starts at t = 0 over y in [-β, β] x |y'| <= 4πδ + 2ε/π (the largest speed
-impulse the drive and the eccentric forcing give in one revolution, design.py): the
+seeded random starts at t = 0 over y in [-β, β] x |y'| <= V, V the largest relative speed
+the pair's own loads give its teeth in operation: at most the speed the drive and the
+eccentric forcing F = 4πδ + ε give teeth at relative rest across the whole backlash 2β
+against the damping, and at most their impulse in one revolution, 4πδ + 2ε/π (derived in
+design.py; --start-speed-mm-s sets V for larger disturbances): the
 fraction that ends silent, that rattles
 (in which motion: orbit type, multipliers, impact speed, impact frequency; chaotic rattle
 with its largest Lyapunov exponent) and that is undecided after --periods (still
@@ -35,15 +38,20 @@ The budget --periods bounds how far each start is followed: a start ends at its 
 (silent, on an orbit, chaotic) and runs at most --periods forcing periods (revolutions;
 default 20/δ, ten damping times 2/δ); one still undecided then is reported as such, with
 whether it was still rattling. The run time is that of the rattle simulated: about (starts × periods rattled
-× contact events per period) / (the event kernel's 5e6-1e7 events/s on 2 cores).
+× contact events per period) / (the event kernel's rate). Before the census a pilot run (a
+few starts, a few periods) measures that rate and prints an estimate to stderr; a progress
+bar with the time left follows on a terminal (or with --progress). --store PATH keeps each
+finished chunk (rerun the same command to resume), and --max-minutes M ends the census
+after M minutes with a partial verdict: the starts not run are counted as not run and the
+fractions are over the starts that ran. Candidate cycles the engine could not refine
+(no root near the seed, refused by the itinerary check, or unstable) are listed.
 Speeds are relative pitch-line (tooth impact) speeds r·Ω·|y'| in m/s; the impact
 frequency is contact entries per second. Chunks of --chunk starts go through one executor:
 in-process (default), --workers N local processes, or Dask (--scheduler tcp://HOST:PORT or
 'local'); the labels do not depend on which.
 
-example (the tiny-backlash gearbox of issue 9: every start rattles for 1.3-18 min of gear
-time, ~150 contact events per revolution, before falling silent; 2.8e8 events, ~2 min on 2
-cores; --periods 200 for a first look):
+example (the tiny-backlash gearbox of issue 9; `make bench` times it, --periods 200 for a
+first look):
   gearrattle design --inertia 0.01 --damping 1e-4 --mesh-stiffness 1e8 \\
       --pitch-radius-mm 50 --rpm 1800 --ecc-x-um 5 --ecc-y-um 5 --ecc-phase-deg 57.2958 \\
       --backlash-mm 1e-5 --paper-forcing"""
@@ -108,6 +116,15 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                         "least twice the strobe history --census-m-max needs)")
     c.add_argument("--census-m-max", type=whole("--census-m-max", 1, 200), default=24,
                    help="largest period the census tries, 1..200 (default 24)")
+    c.add_argument("--start-speed-mm-s", metavar="MM_S", type=number("--start-speed-mm-s"), default=None,
+                   help="bound on the starts' relative pitch-line speed [mm/s] (default: the largest speed the "
+                        "pair's own loads give its teeth, design.py's start_speed_bound)")
+    c.add_argument("--store", metavar="PATH", default=None,
+                   help="folder keeping each finished chunk of starts; the same command again resumes "
+                        "(default: none, nothing is written)")
+    c.add_argument("--max-minutes", metavar="M", type=number("--max-minutes"), default=None,
+                   help="wall-time budget of the census in minutes, checked as each chunk completes: then a "
+                        "partial verdict over the starts that ran (default: none)")
     c.add_argument("--chunk", type=whole("--chunk", 1, 100000), default=16,
                    help="starts per executor task (default 16; fixed, so that labels do not depend on --workers)")
     executor_options(c, "chunks of starts")
@@ -146,8 +163,8 @@ def _att_line(a, c, g):
     """One text line per attractor of the census."""
     from .census import wilson
     k = a["starts"]
-    lo, hi = wilson(k, c.starts)
-    line = f"  {a['label']:14s} {k:4d} of {c.starts} ({k / c.starts:.0%} [{lo:.0%}, {hi:.0%}])"
+    lo, hi = wilson(k, max(c.run, 1))
+    line = f"  {a['label']:14s} {k:4d} of {c.run} ({k / max(c.run, 1):.0%} [{lo:.0%}, {hi:.0%}])"
     if a.get("orbit"):
         mult = a["orbit"]["multipliers"]
         line += f"  stable, |λ| = {max(math.hypot(*z) for z in mult):.4g}"
@@ -162,6 +179,22 @@ def _att_line(a, c, g):
     return line
 
 
+def _estimate_line(est) -> str:
+    """The pilot's run-time estimate, one line (stderr)."""
+    rate = est["events_per_s"]
+    if not math.isfinite(rate):
+        return (f"design: estimate: the pilot ({est['starts']} starts × {est['periods']} periods) saw no contact "
+                "event; the census will be quick")
+    return (f"design: estimate: at most {_dur(est['upper_s'])} of simulation (pilot: {est['starts']} starts × "
+            f"{est['periods']} periods, {est['events_per_period']:.4g} events per start and period at "
+            f"{rate:.3g} events/s; every start for its whole budget; starts end earlier at their verdict)")
+
+
+def _dur(s):
+    from .design import _dur as d
+    return d(s)
+
+
 def census_json(r) -> dict | None:
     """The census in the JSON vocabulary of docs/json.md (design)."""
     c = r.census
@@ -172,8 +205,8 @@ def census_json(r) -> dict | None:
     frac = {k: c.fraction(k) for k in ("silent", "rattle", "undecided")}
     atts = []
     for a in c.attractors:
-        lo, hi = wilson(a["starts"], c.starts)
-        out = {"label": a["label"], "type": a["type"], "starts": a["starts"], "fraction": a["starts"] / c.starts,
+        lo, hi = wilson(a["starts"], max(c.run, 1))
+        out = {"label": a["label"], "type": a["type"], "starts": a["starts"], "fraction": a["starts"] / max(c.run, 1),
                "interval": [lo, hi], "stable": a.get("stable"), "orbit": a.get("orbit"),
                "physical": a.get("physical")}
         if a.get("lyapunov") is not None:
@@ -184,10 +217,22 @@ def census_json(r) -> dict | None:
     rf = sorted(c.rattled_for[i] for i in tr)
     und = c.indices("undecided")
     still = c.still_rattling()
-    st_lo, st_hi = wilson(len(still), c.starts)
+    st_lo, st_hi = wilson(len(still), max(c.run, 1))
+    sb = c.speed_bound
+    box = ("y in [-beta, beta], |y'| <= the given start speed" if sb.get("by") == "given" else
+           "y in [-beta, beta], |y'| <= min(V_gap, V_rev): V_gap the speed F = 4*pi*delta + eps gives teeth at "
+           "relative rest across the backlash 2*beta against the damping, V_rev = 4*pi*delta + 2*eps/pi the "
+           "forcing's impulse in one revolution (design.start_speed_bound)")
+    nr = c.indices("not run")
     return {"starts": c.starts, "seed": c.seed, "t0": c.t0, "y_range": list(c.y_range), "v_range": list(c.v_range),
-            "box": "y in [-beta, beta], |y'| <= 4*pi*delta + 2*eps/pi (the largest speed impulse the drive and "
-                   "the eccentric forcing give in one revolution)",
+            "box": box,
+            "start_speed": {"bound": sb.get("by"), "v": c.v_range[1], "mps": g.speed_mps(c.v_range[1]),
+                            "gap": sb.get("gap"), "revolution": sb.get("revolution")},
+            "complete": c.complete, "run": c.run, "not_run": {"count": len(nr), "starts": nr},
+            "max_minutes": c.max_minutes, "store": c.store, "resumed_chunks": c.resumed,
+            "estimate": c.estimate, "events": c.events,
+            "events_per_s": c.events / c.seconds if c.seconds > 0 else None,
+            "unrefined": c.unrefined,
             "periods": c.periods, "m_max": c.m_max, "chunks": c.chunks, "executor": c.executor,
             "fractions": {k: v[0] for k, v in frac.items()}, "intervals": {k: [v[1], v[2]] for k, v in frac.items()},
             "attractors": atts,
@@ -197,7 +242,7 @@ def census_json(r) -> dict | None:
                            "rattled_for_s": {"max": g.seconds(rf[-1]), "median": g.seconds(rf[len(rf) // 2])}
                            if rf else None},
             "undecided": {"count": len(und), "periods": c.periods, "seconds": g.seconds(c.periods),
-                          "still_rattling": len(still), "still_rattling_fraction": len(still) / c.starts,
+                          "still_rattling": len(still), "still_rattling_fraction": len(still) / max(c.run, 1),
                           "still_rattling_interval": [st_lo, st_hi],
                           "probes": [{"start": i, **c.undecided[i]} for i in und]},
             "seconds": c.seconds}
@@ -223,10 +268,14 @@ def run(a) -> int:
             if done >= total:
                 bar.close()  # before the census's own bar (executor.py), so that the two do not nest
 
+    def on_estimate(est):
+        print(_estimate_line(est), file=sys.stderr, flush=True)
+
     try:
         r = assess(g, m_max=a.m_max, forcing=forcing, run_census=not a.no_census, starts=a.starts, seed=a.seed,
                    periods=a.periods, census_m_max=a.census_m_max, progress=show, orbit_progress=orbit_progress,
-                   chunk=a.chunk, **ex)
+                   chunk=a.chunk, start_speed_mps=None if a.start_speed_mm_s is None else a.start_speed_mm_s * 1e-3,
+                   store=a.store, max_minutes=a.max_minutes, on_estimate=on_estimate, **ex)
     finally:
         if bar is not None:
             bar.close()
@@ -267,9 +316,20 @@ def run(a) -> int:
         v = ", ".join(f"{x * 1e3:.3g}" for x in ph["impact_speed_mps"])
         print(f"  {o.type} {o.phase}-phase: impact speed {v} mm/s, rattle {ph['rattle_hz']:.3g} Hz")
     if c is not None:
+        by = c.speed_bound.get("by")
+        vb = {"gap": "the speed the forcing gives teeth at rest across the backlash",
+              "revolution": "the forcing's impulse in one revolution, 4πδ + 2ε/π",
+              "given": "--start-speed-mm-s"}.get(by, by)
+        rate = f", {c.events / c.seconds:.3g} events/s" if c.seconds > 0 and c.events else ""
         print(f"Census ({c.starts} seeded starts at t = {c.t0:g}, y in [-β, β], "
-              f"|y'| ≤ 4πδ + 2ε/π = {c.v_range[1]:.4g}; "
-              f"{c.periods:g} periods = {g.seconds(c.periods):.4g} s per start; {c.executor}, {c.seconds:.3g} s):")
+              f"|y'| ≤ {c.v_range[1]:.4g} = {1e3 * g.speed_mps(c.v_range[1]):.4g} mm/s ({vb}); "
+              f"{c.periods:g} periods = {g.seconds(c.periods):.4g} s per start; {c.executor}, {c.seconds:.3g} s, "
+              f"{c.events:.4g} contact events{rate}):")
+        if not c.complete:
+            print(f"  PARTIAL: {c.run} of {c.starts} starts ran within --max-minutes {c.max_minutes:g}; "
+                  f"{c.count('not run')} not run (fractions below are over the {c.run} that ran)")
+        if c.resumed:
+            print(f"  resumed from --store {c.store}: {c.resumed} of {c.chunks} chunk(s) read back, not recomputed")
         for att in c.attractors:
             print(_att_line(att, c, g))
         tr = c.transients()
@@ -282,7 +342,7 @@ def run(a) -> int:
         und = c.indices("undecided")
         if und:
             still = c.still_rattling()
-            print(f"  undecided      {len(und):4d} of {c.starts} after {c.periods:g} periods "
+            print(f"  undecided      {len(und):4d} of {c.run} after {c.periods:g} periods "
                   f"({g.seconds(c.periods):.3g} s): {len(still)} still rattling at the end")
             for i in still[:8]:
                 u = c.undecided[i]
@@ -291,6 +351,14 @@ def run(a) -> int:
                       f"max {_mm(u['impact_speed_max_mps'])} mm/s")
             if len(still) > 8:
                 print(f"    … and {len(still) - 8} more (--json lists them all)")
+        if c.unrefined:
+            print(f"  {len(c.unrefined)} candidate cycle(s) not refined into a stable attractor (the starts near "
+                  "them carried on):")
+            for u in c.unrefined[:8]:
+                print(f"    period {u['m']} seeded at t = {u['t']:.6g}, y = {u['y']:.4g}, y' = {u['v']:.4g}: "
+                      f"{u['reason']} ({u['message']}; {u['seconds']:.2g} s)")
+            if len(c.unrefined) > 8:
+                print(f"    … and {len(c.unrefined) - 8} more (--json lists them all)")
     print(f"Verdict: {r.verdict}")
     return 0
 

@@ -59,15 +59,33 @@ that of the rattle actually simulated (starts × periods rattled × events per p
 the event kernel's rate).
 
 The starts (:func:`start_box`): seeded uniform draws at the forcing phase t0 over
-y ∈ [−β, β] (anywhere in the freeplay) × |y'| ≤ V, V = 4πδ + 2ε/π. Why this V: the
-forcing terms of eq. (14) per unit of y'' are the drive 4πδ and the eccentricity
-ε cos 2πt, so over one forcing period (one revolution) they deliver a relative-speed
-impulse of at most ∫₀¹ |4πδ + ε cos 2πt| dt ≤ 4πδ + 2ε/π (damping and contact only take
-speed away). A disturbance of that size — the drive torque T̄ lost, reversed or doubled
-for one revolution, or the eccentric forcing acting one-sided — is what the gear pair's
-own loads can produce, so the box holds the disturbances an engineer must expect;
-simulate's default start y' = 2πδ lies inside. (Larger kicks, e.g. from a shock load,
-need a larger box: the census only speaks for the box it sampled.)
+y ∈ [−β, β] (anywhere in the freeplay) × |y'| ≤ V, V the largest relative speed the gear
+pair's own loads give its teeth in operation (or ``start_speed``, ``--start-speed-mm-s``,
+for a larger disturbance such as a shock load; the census speaks only for the box it
+sampled). **Derivation of V** (:func:`start_speed_bound`). In the freeplay eq. (14) is
+y'' = f(t) − δy' with |f(t)| = |4πδ + ε cos 2πt| ≤ F = 4πδ + ε (drive plus eccentric
+forcing at their worst phase). A disturbance of the running pair — a load reversal, the
+drive torque lost or doubled, a start-up, the teeth separating — leaves the teeth at
+relative rest somewhere in the backlash, and the forcing then accelerates them across it.
+While y' = u > 0, u du/dy = y'' ≤ F − δu, so by comparison u ≤ U(y − y_start), U the
+solution of U dU/dy = F − δU, U(0) = 0, i.e. y(U) = −U/δ − (F/δ²) ln(1 − δU/F) (the
+same for y' < 0 by symmetry). The longest run is the whole gap, 2β:
+
+  **V_gap = U(2β)**, solving −x − ln(1 − x) = 2βδ²/F for x = δU/F ∈ (0, 1)
+
+(≈ 2√(Fβ) when δ²β ≪ F: free flight at the largest acceleration; never above the
+terminal speed F/δ). A contact does not add speed (impacting: |y'| ↦ r|y'| ≤ |y'|; PWL:
+the contact energy y'²/2 + κ(y ∓ β)² changes only by the same forcing's work). The
+forcing's impulse in one revolution is also at most V_rev = ∫₀¹ |f| dt ≤ 4πδ + 2ε/π (the
+bound of earlier versions), so **V = min(V_gap, V_rev)**. V_rev alone grows with the
+drive 4πδ, which the damping sets (eq. 9): for a well-damped pair (I = 1e-3 kg·m²,
+c = 10 N·m·s/rad, 30 mm, 3000 rpm: δ = 200) it allowed 3.8e3 m/s at the pitch line, while
+no disturbance can carry the teeth faster than V_gap = 5.5 m/s across 0.1 mm of backlash.
+V bounds the speed of the first impact after such a disturbance; it does not bound a
+sustained rattle, which the census finds as an attractor and reports with the
+attractor's own impact speeds (its exact orbit's events, or a run on the attractor).
+simulate's default start y' = 2πδ may lie outside (it is not a disturbance of the
+running pair but a start of the model).
 """
 
 from __future__ import annotations
@@ -78,7 +96,7 @@ from dataclasses import asdict, dataclass, field
 from .errors import GearRattleError
 from .params import Params, positive
 
-__all__ = ["Gearbox", "from_physical", "start_box", "census", "Census", "Assessment", "assess", "FORCING",
+__all__ = ["Gearbox", "from_physical", "start_box", "start_speed_bound", "max_damping", "census", "Census", "Assessment", "assess", "FORCING",
            "STARTS", "CHUNK"]
 
 FORCING = ("derived", "paper")
@@ -173,6 +191,14 @@ def from_physical(*, inertia, damping, mesh_stiffness, pitch_radius, speed, ecc_
     if not eps3 > 1e-15 * max(ex, ey, 1e-300):
         raise GearRattleError("the effective eccentricity of eq. (3) is 0: no forcing, nothing rattles "
                               "(give eccentricities > 0 that do not cancel)")
+    c_max = max_damping(I, km, r)
+    if not c < c_max:
+        # Params refuses 8κ ≤ δ² (the contact flows of eq. 29 are then not oscillatory); in
+        # the gear pair's own units that is a damping limit, independent of the speed.
+        raise GearRattleError(f"damping c = {c:g} N·m·s/rad is too large for this gear pair: the model needs an "
+                              f"underdamped tooth contact, c < 2√2·r·√(k_m·I) = {c_max:.6g} N·m·s/rad for inertia "
+                              f"I = {I:g} kg·m², mesh stiffness k_m = {km:g} N/m and pitch radius r = {r:g} m "
+                              "(eq. 29: κ > δ²/8); lower the damping or raise the stiffness or inertia")
     k = km * r  # N per rad of Θ: b = k (Θ − β) is a force (eq. 4 multiplies it by r)
     return dict(delta=c / (om * I),  # eq. (13)
                 eps=(4 * math.pi**2 if forcing == "derived" else 1.0) * eps3,
@@ -183,12 +209,48 @@ def from_physical(*, inertia, damping, mesh_stiffness, pitch_radius, speed, ecc_
                 forcing=forcing)
 
 
+def max_damping(inertia: float, mesh_stiffness: float, pitch_radius: float) -> float:
+    """The largest damping c [N·m·s/rad] the model admits for this inertia, mesh stiffness
+    and pitch radius: the contact flows of eq. (29) oscillate only for κ > δ²/8, and with
+    δ = c/(ΩI), κ = k_m r²/(Ω²I) (eq. 13) that is c² < 8 k_m r² I, i.e.
+    **c < 2√2 · r · √(k_m I)** (the shaft speed Ω cancels)."""
+    return 2 * math.sqrt(2) * pitch_radius * math.sqrt(mesh_stiffness * inertia)
+
+
 # -- the census ---------------------------------------------------------------------------
 
-def start_box(p: Params) -> tuple[tuple[float, float], tuple[float, float]]:
-    """(y_range, v_range) of the sampled starts: y ∈ [−β, β], |y'| ≤ 4πδ + 2ε/π (module
-    docstring: the largest speed impulse ∫₀¹ |4πδ + ε cos 2πt| dt of one revolution's forcing)."""
-    V = 4 * math.pi * p.delta + 2 * p.eps / math.pi
+def start_speed_bound(p: Params) -> dict:
+    """The bound V on the starts' |y'| (module docstring: V = min(V_gap, V_rev)), with
+    both terms: ``gap`` = U(2β), the speed the forcing F = 4πδ + ε gives teeth at relative
+    rest across the whole backlash against the damping; ``revolution`` = 4πδ + 2ε/π."""
+    d = p.delta
+    F = 4 * math.pi * d + p.eps
+    a = 2 * p.beta * d * d / F  # −x − ln(1 − x) = a, x = δU/F
+    if a < 1e-12:  # the series of −x − ln(1 − x) = x²/2 + x³/3 + …, inverted: x ≈ √(2a) − 2a/3
+        x = math.sqrt(2 * a) - 2 * a / 3
+    else:
+        lo, hi = 0.0, 1.0
+        for _ in range(200):  # bisection: the left side increases from 0 to ∞ on (0, 1)
+            mid = 0.5 * (lo + hi)
+            if -mid - math.log1p(-mid) < a:
+                lo = mid
+            else:
+                hi = mid
+            if hi - lo <= 1e-15 * hi:
+                break
+        x = hi
+    gap = x * F / d
+    rev = 4 * math.pi * d + 2 * p.eps / math.pi
+    return {"V": min(gap, rev), "gap": gap, "revolution": rev, "by": "gap" if gap <= rev else "revolution"}
+
+
+def start_box(p: Params, start_speed: float | None = None) -> tuple[tuple[float, float], tuple[float, float]]:
+    """(y_range, v_range) of the sampled starts: y ∈ [−β, β], |y'| ≤ V (module docstring,
+    :func:`start_speed_bound`), or |y'| ≤ ``start_speed`` (non-dimensional) when given."""
+    if start_speed is not None:
+        V = positive("start_speed", start_speed)
+    else:
+        V = start_speed_bound(p)["V"]
     return (-p.beta, p.beta), (-V, V)
 
 
@@ -264,8 +326,9 @@ def _stats(speeds: list, rate: float, g: "Gearbox | None", mean=None, peak=None)
 class Census:
     """The census of the sampled starts (:func:`census`).
 
-    ``label``: per start, the index into ``attractors`` (−1 undecided); ``how`` and
-    ``ran`` (periods run until the verdict) per start, as census.py gives them;
+    ``label``: per start, the index into ``attractors`` (−1 undecided, −2 not run: the
+    ``max_minutes`` budget ended first); ``how`` and ``ran`` (periods run until the
+    verdict) per start, as census.py gives them;
     ``attractors``: merged over the chunks, each with ``label`` (name), ``starts``
     (count), ``physical`` (event statistics, :func:`_stats`); ``rattled_for``: per silent
     start, the periods from t0 to its last boundary event (census_chunk's
@@ -273,7 +336,12 @@ class Census:
     otherwise; ``undecided``: per undecided start its probe (:func:`_probe`) from the
     state where the budget ended; ``transient``: per start that rattled before falling
     silent, its event statistics over that whole rattle (census_chunk's ``hits``,
-    ``speed_mean``, ``speed_max``: impacts per period, impact speeds)."""
+    ``speed_mean``, ``speed_max``: impacts per period, impact speeds); ``unrefined``:
+    every candidate cycle the engine did not turn into a stable attractor (its seed, the
+    reason: no root, refused by the itinerary check, or unstable), per chunk;
+    ``speed_bound``: :func:`start_speed_bound` (or the given start speed);
+    ``estimate``: the pilot's run-time estimate (:func:`pilot`); ``events``: boundary
+    events simulated in all; ``complete``: every start ran."""
 
     params: Params
     starts: int
@@ -295,23 +363,42 @@ class Census:
     undecided: dict
     transient: dict = field(default_factory=dict)
     seconds: float = 0.0
+    unrefined: list = field(default_factory=list)
+    speed_bound: dict = field(default_factory=dict)
+    estimate: dict | None = None
+    events: int = 0
+    complete: bool = True
+    max_minutes: float | None = None
+    store: str | None = None
+    resumed: int = 0
+
+    @property
+    def run(self) -> int:
+        """Starts that ran (all of them unless the ``max_minutes`` budget ended first)."""
+        return sum(1 for j in self.label if j != NOT_RUN)
 
     def count(self, kind: str) -> int:
-        """Starts that ended ``kind``: "silent", "rattle" (on a rattling attractor) or "undecided"."""
+        """Starts that ended ``kind``: "silent", "rattle" (on a rattling attractor),
+        "undecided" or "not run"."""
         return len(self.indices(kind))
 
     def indices(self, kind: str) -> list:
         types = [a["type"] for a in self.attractors]
         if kind == "undecided":
-            return [i for i, j in enumerate(self.label) if j < 0]
+            return [i for i, j in enumerate(self.label) if j == -1]
+        if kind == "not run":
+            return [i for i, j in enumerate(self.label) if j == NOT_RUN]
         want_silent = kind == "silent"
         return [i for i, j in enumerate(self.label) if j >= 0 and (types[j] == "silent") == want_silent]
 
     def fraction(self, kind: str) -> tuple[float, float, float]:
+        """(fraction, Wilson 95 % interval) of ``kind`` among the starts that ran."""
         from .census import wilson
-        k = self.count(kind)
-        lo, hi = wilson(k, self.starts)
-        return k / self.starts, lo, hi
+        k, n = self.count(kind), self.run
+        if n == 0:
+            return 0.0, 0.0, 1.0
+        lo, hi = wilson(k, n)
+        return k / n, lo, hi
 
     def still_rattling(self) -> list:
         """Undecided starts that were still losing contact in the probe after the budget."""
@@ -322,14 +409,94 @@ class Census:
         return [i for i in self.indices("silent") if self.rattled_for[i] > 0]
 
 
+#: Label of a start the ``max_minutes`` budget left unrun.
+NOT_RUN = -2
+
+#: Keys of census_chunk's per-start arrays (kept in a design store, read back on resume).
+_ARRAYS = ("code", "how", "periods", "final", "last_event", "events", "hits", "speed_mean", "speed_max")
+
+
+class _OutOfTime(Exception):
+    """The ``max_minutes`` budget ended (census: no further chunk is started)."""
+
+
+def pilot(p: Params, y0, v0, t0: float, budget: int, starts: int, parallel: int = 1, threads=None) -> dict:
+    """A run-time estimate before the census: the compiled kernel on up to 8 of the
+    starts for a few periods (doubled until the run takes 0.1 s, at most the budget),
+    timed after one warm-up call (numba's cache load), on the census's ``threads``. Returns the pilot's starts,
+    periods, events, seconds, its boundary events per start and period, its event rate,
+    and ``upper_s``: starts × budget × events per period / rate / ``parallel`` (every
+    start running its whole budget at the pilot's rate; starts that reach a verdict stop
+    earlier, so this bounds the simulation, not the engine's refinements)."""
+    import time
+
+    import numpy as np
+
+    from .kernel import run_kernel
+    k = min(8, len(y0))
+    ys, vs = np.asarray(y0[:k], dtype=float), np.asarray(v0[:k], dtype=float)
+    kw = dict(y0=ys, v0=vs, t0=t0, r=1.0, threads=threads)  # the census's own threads per kernel call
+    run_kernel(p.delta, p.eps, p.beta, p.kappa, periods=1, **kw)  # warm-up: numba's cache load
+    n, ev, dt = 8, 0, 0.0
+    while True:
+        n = min(n, budget)
+        t1 = time.perf_counter()
+        res = run_kernel(p.delta, p.eps, p.beta, p.kappa, periods=n, **kw)
+        dt = time.perf_counter() - t1
+        ev = int(res.counts.sum())
+        if dt >= 0.1 or n >= budget:
+            break
+        n *= 2
+    per = ev / (k * n)
+    rate = ev / dt if dt > 0 and ev > 0 else math.nan
+    upper = starts * budget * per / rate / max(1, parallel) if math.isfinite(rate) else 0.0
+    return {"starts": k, "periods": n, "events": ev, "seconds": dt, "events_per_period": per,
+            "events_per_s": rate, "upper_s": upper}
+
+
+def _store(path, identity, starts, chunk):
+    """The design's resumable store (store.SweepStore): a chunk's code per start in the
+    dataset, its whole census_chunk output in the chunk's marker."""
+    import numpy as np
+    import xarray as xr
+
+    from .store import SweepStore
+    tmpl = xr.Dataset({"code": (("start",), np.full(starts, -1, dtype=np.int16))},
+                      coords={"start": np.arange(starts)},
+                      attrs={"command": "design", "description": "attractor census of design (census_chunk per "
+                             "chunk of starts; each chunk's full output in its marker)"})
+    return SweepStore(path, tmpl, {"start": chunk}, identity)
+
+
+def _to_json(out: dict) -> dict:
+    import numpy as np
+    return {k: (np.asarray(v).tolist() if k in _ARRAYS else v) for k, v in out.items() if k != "samples"}
+
+
+def _from_json(d: dict) -> dict:
+    import numpy as np
+    out = {k: (np.asarray(v, dtype=float if k not in ("code", "how", "events", "hits") else np.int64)
+               if k in _ARRAYS else v) for k, v in d.items()}
+    out["final"] = out["final"].reshape(-1, 2)
+    return out
+
+
 def census(p: Params, *, starts: int = STARTS, seed: int = 0, periods: int | None = None, m_max: int = 24,
            t0: float = 0.0, workers: int = 1, scheduler: str | None = None, progress: bool = False,
-           gearbox: "Gearbox | None" = None, chunk: int = CHUNK) -> Census:
+           gearbox: "Gearbox | None" = None, chunk: int = CHUNK, start_speed: float | None = None,
+           store: str | None = None, max_minutes: float | None = None, on_estimate=None) -> Census:
     """Attractor census of ``starts`` seeded draws over :func:`start_box` at phase t0,
     ``periods`` per start (default :func:`default_periods`), in chunks of ``chunk``
     starts through :func:`gearrattle.executor.run_tasks` (in-process, ``workers`` local
     processes or Dask at ``scheduler``; the same chunks whatever the back end, so the
-    same labels). ``gearbox`` adds physical units to the attractors' statistics."""
+    same labels). ``gearbox`` adds physical units to the attractors' statistics.
+    ``start_speed``: the bound on |y'| of the starts (non-dimensional; default
+    :func:`start_speed_bound`). ``store``: a folder where each finished chunk is kept
+    (store.SweepStore); the same call again resumes, computing only the chunks not kept.
+    ``max_minutes``: a wall-time budget, checked as each chunk completes; when it ends no
+    further chunk starts, and the starts of the chunks not run are labelled not run
+    (:data:`NOT_RUN`; fractions are over the starts that ran). ``on_estimate(dict)`` is
+    called with the :func:`pilot` estimate before the chunks run."""
     import time
 
     import numpy as np
@@ -342,8 +509,12 @@ def census(p: Params, *, starts: int = STARTS, seed: int = 0, periods: int | Non
     seed = whole("seed", seed, 0, 2**63 - 1)
     chunk = whole("chunk", chunk, 1, 100_000)
     budget = census_budget(p, periods, m_max)
+    if max_minutes is not None:
+        max_minutes = positive("max_minutes", max_minutes)
     t1 = time.time()
-    yr, vr = start_box(p)
+    bound = ({"V": positive("start_speed", start_speed), "by": "given"} if start_speed is not None
+             else start_speed_bound(p))
+    yr, vr = start_box(p, start_speed)
     y0, v0 = random_starts(starts, yr, vr, seed=seed)
     spec = dict(delta=p.delta, eps=p.eps, beta=p.beta, kappa=p.kappa, r=1.0, t0=float(t0), periods=budget,
                 m_max=m_max, rtol=1e-7, keep=0)  # the census's default back end (the compiled kernel)
@@ -351,18 +522,62 @@ def census(p: Params, *, starts: int = STARTS, seed: int = 0, periods: int | Non
         spec["threads"] = 1  # one serial kernel per worker process (census.py: a forked thread pool dies)
     tasks = [(f"starts-{i:06d}", (spec, y0[i:i + chunk], v0[i:i + chunk])) for i in range(0, starts, chunk)]
     got = {}
-    executor.run_tasks(_census_task, tasks, lambda key, out: got.__setitem__(key, out), workers=workers,
-                       scheduler=scheduler, progress=progress, desc="design: census")
-    keys = [k for k, _ in tasks]
+    st = None
+    if store is not None:
+        identity = {"command": "design", **{k: spec[k] for k in ("delta", "eps", "beta", "kappa", "r", "t0",
+                                                                 "periods", "m_max", "rtol")},
+                    "starts": starts, "seed": seed, "chunk": chunk, "v_bound": float(vr[1])}
+        st = _store(store, identity, starts, chunk)
+        for key in st.done():
+            got[key] = _from_json(st.meta(key))
+    resumed = len(got)
+    todo = [t for t in tasks if t[0] not in got]
+    est = None
+    if todo:
+        left = sum(len(a[1]) for _, a in todo)
+        pool = workers > 1 or bool(scheduler)
+        est = pilot(p, y0[:chunk], v0[:chunk], t0, budget, left, parallel=min(len(todo), workers) if pool else 1,
+                    threads=1 if pool else None)
+        if on_estimate is not None:
+            on_estimate(est)
+    deadline = None if max_minutes is None else t1 + 60 * max_minutes
+
+    def on_result(key, out):
+        got[key] = out
+        if st is not None:
+            i = int(key.split("-")[1])
+            st.write(key, {"start": slice(i, i + len(out["code"]))},
+                     {"code": (("start",), np.asarray(out["code"]).astype(np.int16))}, _to_json(out))
+        if deadline is not None and time.time() >= deadline and len(got) < len(tasks):
+            raise _OutOfTime
+
+    complete = True
+    try:
+        executor.run_tasks(_census_task, todo, on_result, workers=workers, scheduler=scheduler,
+                           progress=progress, desc="design: census", done=resumed)
+    except _OutOfTime:
+        complete = False
+    keys = [k for k, _ in tasks if k in got]
+    ranges = {k: slice(int(k.split("-")[1]), int(k.split("-")[1]) + len(got[k]["code"])) for k in keys}
     glob, maps = merge([got[k]["attractors"] for k in keys], p.beta)
-    glob, label = reached(glob, np.concatenate([mp[got[k]["code"]] for k, mp in zip(keys, maps)]))
-    how = np.concatenate([got[k]["how"] for k in keys])
-    ran = np.concatenate([got[k]["periods"] for k in keys])
-    final = np.concatenate([got[k]["final"] for k in keys])
-    last = np.concatenate([got[k]["last_event"] for k in keys])
-    hits = np.concatenate([got[k]["hits"] for k in keys])
-    sp_mean = np.concatenate([got[k]["speed_mean"] for k in keys])
-    sp_max = np.concatenate([got[k]["speed_max"] for k in keys])
+    code = np.full(starts, -1, dtype=np.int64)
+    for k, mp in zip(keys, maps):
+        code[ranges[k]] = mp[np.asarray(got[k]["code"], dtype=np.int64)]
+    ranmask = np.zeros(starts, dtype=bool)
+    for k in keys:
+        ranmask[ranges[k]] = True
+    glob, label = reached(glob, code)
+    label = np.where(ranmask, label, NOT_RUN)
+
+    def cat(name, shape=(), fill=math.nan, dtype=float):
+        a = np.full((starts, *shape), fill, dtype=dtype)
+        for k in keys:
+            a[ranges[k]] = np.asarray(got[k][name]).reshape(-1, *shape)
+        return a
+
+    how, ran, final = cat("how", fill=-1, dtype=np.int64), cat("periods", fill=0.0), cat("final", (2,))
+    last, hits = cat("last_event"), cat("hits", fill=0, dtype=np.int64)
+    sp_mean, sp_max, nev = cat("speed_mean"), cat("speed_max"), cat("events", fill=0, dtype=np.int64)
     types = [a["type"] for a in glob]
     rattled = [None] * starts
     transient = {}
@@ -374,7 +589,7 @@ def census(p: Params, *, starts: int = STARTS, seed: int = 0, periods: int | Non
                 transient[i] = {"periods": rattled[i], "impacts": int(hits[i]),
                                 **_stats([], hits[i] / rattled[i], gearbox, sp_mean[i], sp_max[i])}
     undecided = {}
-    for i in np.nonzero(label < 0)[0]:
+    for i in np.nonzero(label == -1)[0]:
         undecided[int(i)] = _probe(p, t0 + ran[i], final[i, 0], final[i, 1], PROBE_PERIODS)
     atts = []
     for n, a, j in zip(names(glob), glob, range(len(glob))):
@@ -382,6 +597,7 @@ def census(p: Params, *, starts: int = STARTS, seed: int = 0, periods: int | Non
         out = {"label": n, **a, "starts": int(members.size)}
         out["physical"] = _attractor_stats(p, a, members, ran, final, t0, gearbox)
         atts.append(out)
+    unrefined = [{"chunk": k, **u} for k in keys for u in (got[k].get("unrefined") or [])]
     return Census(params=p, starts=starts, seed=seed, t0=float(t0), y_range=yr, v_range=vr, periods=budget,
                   m_max=m_max, chunks=len(tasks), executor=executor.describe(workers, scheduler),
                   y0=y0.tolist(), v0=v0.tolist(), label=[int(x) for x in label], how=[int(x) for x in how],
@@ -389,7 +605,9 @@ def census(p: Params, *, starts: int = STARTS, seed: int = 0, periods: int | Non
                   undecided={i: {"periods": pr["periods"], "rattling": pr["rattling"],
                                  **_stats(pr["speeds"], pr["events_per_period"], gearbox)}
                              for i, pr in undecided.items()},
-                  transient=transient, seconds=time.time() - t1)
+                  transient=transient, seconds=time.time() - t1, unrefined=unrefined, speed_bound=bound,
+                  estimate=est, events=int(nev.sum()), complete=complete, max_minutes=max_minutes,
+                  store=None if st is None else st.path, resumed=resumed)
 
 
 def _attractor_stats(p, a, members, ran, final, t0, g):
@@ -468,15 +686,28 @@ class Assessment:
 
 
 def _verdict(g: Gearbox, p: Params, s: dict, c: Census | None, stable: list, checked: str):
-    from .census import wilson
-    sec = g.seconds
     if c is None:
         if not s["exists"]:
             return "yes", ("The gears rattle: no silent (permanent-contact) solution exists (ε ≥ ε_max of eq. 22), "
                            "so every motion loses contact.")
         return "not run", (f"No census was run; {checked}. The analytic families do not answer whether the gears "
                            "rattle: run the census.")
-    n = c.starts
+    rattle, verdict = _census_verdict(g, p, s, c, stable, checked)
+    if not c.complete:
+        k = c.count("not run")
+        verdict = (f"Partial census: {c.run} of {c.starts} sampled starts ran before the budget of "
+                   f"{c.max_minutes:g} min ended; {k} were not run, and every fraction below is over the {c.run} "
+                   f"that ran (--store resumes the rest). " + verdict)
+    return rattle, verdict
+
+
+def _census_verdict(g, p, s, c, stable, checked):
+    from .census import wilson
+    sec = g.seconds
+    n = c.run
+    if n == 0:
+        return "not run", (f"No start of the census ran within the budget of {c.max_minutes:g} min; {checked}. "
+                           "Give more --max-minutes (or resume with the same --store).")
     parts = []
     rat, und, sil = c.indices("rattle"), c.indices("undecided"), c.indices("silent")
     still = c.still_rattling()
@@ -537,8 +768,11 @@ def _verdict(g: Gearbox, p: Params, s: dict, c: Census | None, stable: list, che
 def assess(gearbox: Gearbox, *, m_max: int = 4, forcing: str = "derived", run_census: bool = True,
            starts: int = STARTS, seed: int = 0, periods: int | None = None, census_m_max: int = 24,
            workers: int = 1, scheduler: str | None = None, progress: bool = False, chunk: int = CHUNK,
-           orbit_progress=None) -> Assessment:
-    """Convert, check the silent bound, list the analytic orbits, run the census."""
+           orbit_progress=None, start_speed_mps: float | None = None, store: str | None = None,
+           max_minutes: float | None = None, on_estimate=None) -> Assessment:
+    """Convert, check the silent bound, list the analytic orbits, run the census
+    (:func:`census`; ``start_speed_mps`` [m/s at the pitch line] replaces the bound of
+    :func:`start_speed_bound` on the starts' relative speed)."""
     from .orbits import orbits, silent
     from .params import whole
     m_max = whole("m_max", m_max, 1, 64)
@@ -549,8 +783,12 @@ def assess(gearbox: Gearbox, *, m_max: int = 4, forcing: str = "derived", run_ce
     s = silent(p)
     found = orbits(p, m_max, progress=orbit_progress)
     stable = [o for o in found if o.stable]
+    v_start = None
+    if start_speed_mps is not None:
+        v_start = positive("start_speed_mps", start_speed_mps) / (gearbox.pitch_radius * gearbox.speed)
     c = census(p, starts=starts, seed=seed, periods=periods, m_max=census_m_max, workers=workers,
-               scheduler=scheduler, progress=progress, gearbox=gearbox, chunk=chunk) if run_census else None
+               scheduler=scheduler, progress=progress, gearbox=gearbox, chunk=chunk, start_speed=v_start,
+               store=store, max_minutes=max_minutes, on_estimate=on_estimate) if run_census else None
     checked = (f"no stable P(m,1,0) or P(m,1,1) orbit with m ≤ {m_max}" if not stable else
                f"{len(stable)} stable P(m,1,0)/P(m,1,1) orbit(s) with m ≤ {m_max}")
     rattle, verdict = _verdict(gearbox, p, s, c, stable, checked)

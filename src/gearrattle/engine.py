@@ -19,8 +19,16 @@ f(x, p) = 0 of section 5.2, for any itinerary).
 The Jacobian is analytic. A leg entered at t₀ in X₀ = (w β, σ x_v) and ending at t₁ has
 X(t₁) = X(t₁; t₀, X₀) with ∂X(t₁)/∂X₀ = Φ(t₁ − t₀) (generated ``*_jacobian``, eqs. 45,
 47), ∂X(t₁)/∂t₁ = f(t₁, X(t₁)) and, the flow being non-autonomous, ∂X(t₁)/∂t₀ =
-−Φ f(t₀, X₀). Roots: ``mpmath.fp.findroot`` on the float64 flows (``model_math``), then
-``mpmath.findroot`` on the mpmath flows at any number of digits, from the float root.
+−Φ f(t₀, X₀). Roots (:func:`_root`): a damped Newton in float64 on the float flows
+(``model_math``) with this analytic Jacobian in numpy, which must converge (residual at
+most ``_FLOAT_TOL``·β); then a polish at any number of digits on the mpmath flows *from
+that float root only*: Newton steps x ← x − J_f⁻¹ f_mp(x) with the float Jacobian J_f at
+the float root (each step multiplies the error by about cond(J)·1e-16, so 20 digits take
+two or three mpmath residual evaluations and no mpmath LU), then, if that stalls, full
+mpmath Newton steps; at most ``_POLISH_STEPS`` in all. A seed whose float Newton does not
+converge is refused at once (:class:`NoOrbit`, reason "no root"), never handed to a
+multi-precision Newton from a point that is not a root: that search is what cost the
+census minutes (issue 16).
 
 Multipliers: eigenvalues of the monodromy, the product in leg order of flow Jacobians
 and, at each impact, the saltation matrix of eq. (49) (eq. 52, with restitution r); a PWL
@@ -36,6 +44,7 @@ import math
 from dataclasses import dataclass
 
 import mpmath
+import numpy as np
 
 from .admissibility import Admissibility, check_legs
 from .admissibility import json_margin as _json_margin
@@ -46,12 +55,35 @@ from .itinerary import Event, OrbitType, events_from_simulation
 from .params import Params, whole
 
 _CONTACT = {1: "contact_plus", -1: "contact_minus"}
+#: Float64 Newton: converged when max |f| ≤ _FLOAT_TOL·β (the gluing residuals are
+#: positions and speeds of the size of β; float64 flows reach ~1e-15 of it).
+_FLOAT_TOL = 1e-10
+#: Float64 Newton steps (each halving of a damped step counts as a residual evaluation).
+_FLOAT_STEPS = 60
+#: Multi-precision polish steps from the float root, in all (fixed-Jacobian and full Newton).
+_POLISH_STEPS = 8
 _SALTATION = {1: "impact_saltation_plus_r", -1: "impact_saltation_minus_r"}
 
 
 def _square(ctx, a):
     """A row-major 2×2 (generated Jacobians and saltations) as a matrix."""
     return ctx.matrix([[a[0], a[1]], [a[2], a[3]]])
+
+
+class _FloatCtx:
+    """The ctx operations :class:`Shooting` uses, on Python floats with numpy matrices
+    (the float64 Newton of :func:`_root`; the float flows ``model_math``)."""
+
+    pi = math.pi
+    mpf = staticmethod(float)
+    cos = staticmethod(math.cos)
+
+    @staticmethod
+    def matrix(n, m):
+        return np.zeros((n, m))
+
+
+FLOAT = _FloatCtx()
 
 
 class NoOrbit(GearRattleError):
@@ -114,7 +146,7 @@ class Shooting:
 
     @staticmethod
     def _flows(ctx):
-        return _flow_fp if ctx is mpmath.fp else _flow_mp
+        return _flow_fp if ctx is mpmath.fp or ctx is FLOAT else _flow_mp
 
     def _span(self, ctx, x, i):
         """(entry time, duration, entry y, entry y') of leg i."""
@@ -311,32 +343,97 @@ def _restitution(r, params: Params) -> float:
     return rf
 
 
-def _root(sh: Shooting, x0: list, digits: int) -> list:
-    """Root of the gluing equations near x0: float64 Newton, then mpmath at ``digits``."""
-    fp, mp = mpmath.fp, mpmath.mp
+def _float_newton(sh: Shooting, x0: list) -> tuple[np.ndarray, np.ndarray]:
+    """(x, J): a root of the gluing equations near x0 by a damped float64 Newton on the
+    float flows with the analytic Jacobian (numpy), and J there. Converged when
+    max |f| ≤ ``_FLOAT_TOL``·β; raises :class:`NoOrbit` (reason "no root") when a step
+    cannot lower the residual (halved ten times), the Jacobian is singular, or
+    ``_FLOAT_STEPS`` evaluations do not converge."""
     beta = sh.params.beta
+
+    def F(x):
+        try:
+            f = np.array(sh.residuals(FLOAT, x), dtype=float)
+        except (OverflowError, ValueError, ZeroDivisionError):
+            return None
+        return f if np.all(np.isfinite(f)) else None
+
+    def fail(why, res):
+        raise NoOrbit(f"no root of the gluing equations near the seed (float64 Newton: {why}; relative "
+                      f"residual {r0:.2g} at the seed, {res:.2g} at the end)", "no root")
+
+    x = np.array(x0, dtype=float)
+    with np.errstate(all="ignore"):
+        f = F(x)
+        r0 = math.inf if f is None else float(np.max(np.abs(f))) / beta
+        if f is None:
+            fail("the flows overflow at the seed", math.inf)
+        nf = float(np.max(np.abs(f)))
+        evals = 1
+        while nf > _FLOAT_TOL * beta:
+            if evals >= _FLOAT_STEPS:
+                fail(f"not converged after {evals} residual evaluations", nf / beta)
+            J = sh.jacobian(FLOAT, x)
+            try:
+                dx = np.linalg.solve(J, -f)
+            except np.linalg.LinAlgError:
+                fail("the Jacobian is singular", nf / beta)
+            if not np.all(np.isfinite(dx)):
+                fail("the Jacobian is singular", nf / beta)
+            lam = 1.0
+            while True:
+                xn = x + lam * dx
+                fn = F(xn)
+                evals += 1
+                if fn is not None and float(np.max(np.abs(fn))) < nf:
+                    break
+                lam /= 2
+                if lam < 2.0 ** -10 or evals >= _FLOAT_STEPS:
+                    fail("no step lowers the residual", nf / beta)
+            x, f, nf = xn, fn, float(np.max(np.abs(fn)))
+        return x, sh.jacobian(FLOAT, x)
+
+
+def _root(sh: Shooting, x0: list, digits: int) -> list:
+    """Root of the gluing equations near x0 at ``digits``: :func:`_float_newton`, then
+    the polish from that float root (module docstring), at most ``_POLISH_STEPS`` steps."""
+    mp = mpmath.mp
+    beta = sh.params.beta
+    xf, J = _float_newton(sh, x0)
     n = sh.size
-    try:
-        xf = fp.findroot(lambda *x: sh.residuals(fp, x), x0, J=lambda *x: sh.jacobian(fp, x),
-                         tol=beta * 1e-13, maxsteps=50, verify=False)
-        xf = [float(xf[i]) for i in range(n)]
-    except (ValueError, ZeroDivisionError, OverflowError):
-        xf = list(x0)  # the float path stalled: mpmath's own damped Newton starts from the seed
     with mpmath.workdps(digits + 10):
         scale = mpmath.mpf(beta)
-        f = lambda *x: sh.residuals(mp, x)
-        try:
-            x = mpmath.findroot(f, [mpmath.mpf(v) for v in xf], J=lambda *x: sh.jacobian(mp, x),
-                                tol=scale * mpmath.mpf(10) ** (-digits - 2), maxsteps=40, verify=False)
-        except (ValueError, ZeroDivisionError) as exc:
-            how = "the Jacobian became singular" if isinstance(exc, ZeroDivisionError) else "Newton stalled"
-            raise NoOrbit(f"no root of the gluing equations near the seed ({how})", "no root") from None
-        x = [x[i] for i in range(n)]
-        res = max(abs(v) for v in f(*x))
-        if not res <= scale * mpmath.mpf(10) ** (-digits) * max(1, max(abs(v) for v in x)):
-            r0 = max(abs(v) for v in sh.residuals(fp, x0)) / beta
-            raise NoOrbit(f"no root of the gluing equations near the seed (relative residual {r0:.2g} at the "
-                          f"seed, {mpmath.nstr(res / scale, 3)} after Newton)", "no root")
+        x = [mpmath.mpf(float(v)) for v in xf]
+        target = scale * mpmath.mpf(10) ** (-digits) * max(1, max(abs(v) for v in x))
+        f = sh.residuals(mp, x)
+        res = max(abs(v) for v in f)
+        full = False
+        steps = 0
+        while not res <= target:
+            if steps >= _POLISH_STEPS:
+                raise NoOrbit(f"no root of the gluing equations near the seed (the float64 root did not polish to "
+                              f"{digits} digits in {steps} steps: relative residual {mpmath.nstr(res / scale, 3)})",
+                              "no root")
+            steps += 1
+            try:
+                if not full:  # the float Jacobian at the float root: no mpmath LU
+                    d = np.linalg.solve(J, np.array([float(v) for v in f]))
+                    xn = [a - mpmath.mpf(float(b)) for a, b in zip(x, d)]
+                else:
+                    d = mpmath.lu_solve(sh.jacobian(mp, x), mpmath.matrix(f))
+                    xn = [x[i] - d[i] for i in range(n)]
+            except (ZeroDivisionError, np.linalg.LinAlgError):
+                raise NoOrbit("no root of the gluing equations near the seed (the Jacobian became singular)",
+                              "no root") from None
+            fn = sh.residuals(mp, xn)
+            rn = max(abs(v) for v in fn)
+            if not full and not rn <= res * mpmath.mpf(10) ** -4:
+                full = True  # contracting too slowly (or not at all): full Newton steps from here
+            if rn < res:
+                x, f, res = xn, fn, rn
+            elif full and steps > 1 and not rn < res:
+                raise NoOrbit(f"no root of the gluing equations near the seed (the polish from the float64 root "
+                              f"stalled at relative residual {mpmath.nstr(res / scale, 3)})", "no root")
     return x
 
 

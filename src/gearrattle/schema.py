@@ -120,6 +120,19 @@ CODIM2 = {"curves": [CODIM2_CURVE], "kinds": [str], "delta": NUMBER, "eps": NUMB
 #: design's census (design.py, cli_design.census_json): fractions silent / rattle / undecided
 #: with Wilson intervals, each attractor with its event statistics in physical units.
 DESIGN_CENSUS = {"starts": int, "seed": int, "t0": NUMBER, "y_range": [NUMBER], "v_range": [NUMBER], "box": str,
+                 # the bound on the starts' |y'| (design.start_speed_bound), non-dimensional and in m/s
+                 "start_speed": {"bound": OneOf("gap", "revolution", "given"), "v": NUMBER, "mps": NUMBER,
+                                 "gap": Null(NUMBER), "revolution": Null(NUMBER)},
+                 # --max-minutes: complete false when the budget ended first; fractions are over "run"
+                 "complete": bool, "run": int, "not_run": {"count": int, "starts": [int]},
+                 "max_minutes": Null(NUMBER), "store": Null(str), "resumed_chunks": int,
+                 # the pilot's run-time estimate (design.pilot), null when nothing was left to run
+                 "estimate": Null({"starts": int, "periods": int, "events": int, "seconds": NUMBER,
+                                   "events_per_period": NUMBER, "events_per_s": Null(NUMBER), "upper_s": NUMBER}),
+                 "events": int, "events_per_s": Null(NUMBER),
+                 # candidate cycles the engine did not turn into a stable attractor (census._Refiner)
+                 "unrefined": [{"chunk": str, "m": int, "t": NUMBER, "y": NUMBER, "v": NUMBER, "reason": str,
+                                "message": str, "seconds": NUMBER, "type?": str, "multipliers?": [[NUMBER]]}],
                  "periods": int, "m_max": int, "chunks": int, "executor": str,
                  "fractions": {"silent": NUMBER, "rattle": NUMBER, "undecided": NUMBER},
                  "intervals": {"silent": [NUMBER], "rattle": [NUMBER], "undecided": [NUMBER]},
