@@ -434,6 +434,9 @@ class _Refiner:
         try:
             orb = refine(self.p, float(y), float(v), float(t), int(m), r=self.r, digits=_DIGITS)
         except GearRattleError as exc:
+            if getattr(exc, "reason", None) == "no events":  # an eventless cycle: the silent state, not a rattle
+                self.failed.append((m, np.array([y, v])))
+                return None
             self._refuse(m, t, y, v, getattr(exc, "reason", "refused"), exc, t1)
             return None
         sy, sv = (float(z) for z in orb.strobe())

@@ -23,11 +23,12 @@ eq. (14) by eqs. (2)-(3), (9), (13) (identical shafts, equal pitch radii r):
 Then: does the silent (permanent-contact) solution exist (eq. 22); which stable rattling
 orbits P(m,1,0)/P(m,1,1) with m <= --m-max exist (exact, verified: what those two families
 contain, nothing more); and the answer, from the ATTRACTOR CENSUS (census.py) of --starts
-seeded random starts at t = 0 over y in [-β, β] x |y'| <= V, V the largest relative speed
-the pair's own loads give its teeth in operation: at most the speed the drive and the
-eccentric forcing F = 4πδ + ε give teeth at relative rest across the whole backlash 2β
-against the damping, and at most their impulse in one revolution, 4πδ + 2ε/π (derived in
-design.py; --start-speed-mm-s sets V for larger disturbances): the
+seeded random starts at t = 0, uniform over the states the pair's own loads can put its
+teeth in: y in [-β, β] moving toward a wall at most at the speed the drive and the
+eccentric forcing F = 4πδ + ε give teeth at relative rest over their run from the wall
+behind them, against the damping (so at most U(2β) across the whole backlash), and at
+most their impulse in one revolution, 4πδ + 2ε/π (derived in design.py;
+--start-speed-mm-s samples |y'| <= a given speed instead, for larger disturbances): the
 fraction that ends silent, that rattles
 (in which motion: orbit type, multipliers, impact speed, impact frequency; chaotic rattle
 with its largest Lyapunov exponent) and that is undecided after --periods (still
@@ -219,10 +220,12 @@ def census_json(r) -> dict | None:
     still = c.still_rattling()
     st_lo, st_hi = wilson(len(still), max(c.run, 1))
     sb = c.speed_bound
-    box = ("y in [-beta, beta], |y'| <= the given start speed" if sb.get("by") == "given" else
-           "y in [-beta, beta], |y'| <= min(V_gap, V_rev): V_gap the speed F = 4*pi*delta + eps gives teeth at "
-           "relative rest across the backlash 2*beta against the damping, V_rev = 4*pi*delta + 2*eps/pi the "
-           "forcing's impulse in one revolution (design.start_speed_bound)")
+    box = ("uniform over y in [-beta, beta], |y'| <= the given start speed" if sb.get("by") == "given" else
+           "uniform over the states reachable in operation (design.reachable): y in [-beta, beta] moving toward "
+           "a wall at |y'| <= min(U(run), V_rev), U(run) the speed F = 4*pi*delta + eps gives teeth at relative "
+           "rest over the run from the wall behind them against the damping, V_rev = 4*pi*delta + 2*eps/pi the "
+           "forcing's impulse in one revolution; so |y'| <= v_range[1] = min(U(2*beta), V_rev) "
+           "(design.start_speed_bound)")
     nr = c.indices("not run")
     return {"starts": c.starts, "seed": c.seed, "t0": c.t0, "y_range": list(c.y_range), "v_range": list(c.v_range),
             "box": box,
@@ -317,12 +320,14 @@ def run(a) -> int:
         print(f"  {o.type} {o.phase}-phase: impact speed {v} mm/s, rattle {ph['rattle_hz']:.3g} Hz")
     if c is not None:
         by = c.speed_bound.get("by")
-        vb = {"gap": "the speed the forcing gives teeth at rest across the backlash",
-              "revolution": "the forcing's impulse in one revolution, 4πδ + 2ε/π",
+        vb = {"gap": "states reachable in operation: at most the speed the forcing gives teeth at rest over "
+                     "their run from the wall behind",
+              "revolution": "states reachable in operation: at most the forcing's impulse in one revolution, "
+                            "4πδ + 2ε/π",
               "given": "--start-speed-mm-s"}.get(by, by)
         rate = f", {c.events / c.seconds:.3g} events/s" if c.seconds > 0 and c.events else ""
         print(f"Census ({c.starts} seeded starts at t = {c.t0:g}, y in [-β, β], "
-              f"|y'| ≤ {c.v_range[1]:.4g} = {1e3 * g.speed_mps(c.v_range[1]):.4g} mm/s ({vb}); "
+              f"|y'| ≤ {c.v_range[1]:.4g} = {1e3 * g.speed_mps(c.v_range[1]):.4g} mm/s, {vb}; "
               f"{c.periods:g} periods = {g.seconds(c.periods):.4g} s per start; {c.executor}, {c.seconds:.3g} s, "
               f"{c.events:.4g} contact events{rate}):")
         if not c.complete:
@@ -355,8 +360,8 @@ def run(a) -> int:
             print(f"  {len(c.unrefined)} candidate cycle(s) not refined into a stable attractor (the starts near "
                   "them carried on):")
             for u in c.unrefined[:8]:
-                print(f"    period {u['m']} seeded at t = {u['t']:.6g}, y = {u['y']:.4g}, y' = {u['v']:.4g}: "
-                      f"{u['reason']} ({u['message']}; {u['seconds']:.2g} s)")
+                print(f"    period {u['m']} seeded at t = {u['t']:.6g}, y = {u['y']:.4g}, y' = {u['v']:.4g} "
+                      f"({u['chunk']}): {u['reason']} ({u['message']}; {u['seconds']:.2g} s)")
             if len(c.unrefined) > 8:
                 print(f"    … and {len(c.unrefined) - 8} more (--json lists them all)")
     print(f"Verdict: {r.verdict}")

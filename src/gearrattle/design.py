@@ -58,11 +58,13 @@ bounds how far each start is followed; a start ends at its verdict, so the run t
 that of the rattle actually simulated (starts × periods rattled × events per period over
 the event kernel's rate).
 
-The starts (:func:`start_box`): seeded uniform draws at the forcing phase t0 over
-y ∈ [−β, β] (anywhere in the freeplay) × |y'| ≤ V, V the largest relative speed the gear
-pair's own loads give its teeth in operation (or ``start_speed``, ``--start-speed-mm-s``,
-for a larger disturbance such as a shock load; the census speaks only for the box it
-sampled). **Derivation of V** (:func:`start_speed_bound`). In the freeplay eq. (14) is
+The starts (:func:`sample_starts`): seeded uniform draws at the forcing phase t0 over
+the states the gear pair's own loads can put its teeth in (:func:`reachable`): y ∈ [−β, β]
+(anywhere in the freeplay), moving toward a wall at a speed |y'| ≤ min(U(run), V_rev),
+run the distance from the wall behind it (below); so |y'| ≤ V inside the box of
+:func:`start_box`. With ``start_speed`` (``--start-speed-mm-s``, for a larger disturbance
+such as a shock load) the draws are uniform over the box |y'| ≤ start_speed instead. The
+census speaks only for the starts it sampled. **Derivation of V** (:func:`start_speed_bound`). In the freeplay eq. (14) is
 y'' = f(t) − δy' with |f(t)| = |4πδ + ε cos 2πt| ≤ F = 4πδ + ε (drive plus eccentric
 forcing at their worst phase). A disturbance of the running pair — a load reversal, the
 drive torque lost or doubled, a start-up, the teeth separating — leaves the teeth at
@@ -74,14 +76,16 @@ same for y' < 0 by symmetry). The longest run is the whole gap, 2β:
   **V_gap = U(2β)**, solving −x − ln(1 − x) = 2βδ²/F for x = δU/F ∈ (0, 1)
 
 (≈ 2√(Fβ) when δ²β ≪ F: free flight at the largest acceleration; never above the
-terminal speed F/δ). A contact does not add speed (impacting: |y'| ↦ r|y'| ≤ |y'|; PWL:
+terminal speed F/δ). A start at y moving up at u ≤ U(y + β) (down: |u| ≤ U(β − y)) is
+one such disturbance part-way across, and stays below U by the same comparison, so its
+first impact is at most V_gap. A contact does not add speed (impacting: |y'| ↦ r|y'| ≤ |y'|; PWL:
 the contact energy y'²/2 + κ(y ∓ β)² changes only by the same forcing's work). The
 forcing's impulse in one revolution is also at most V_rev = ∫₀¹ |f| dt ≤ 4πδ + 2ε/π (the
 bound of earlier versions), so **V = min(V_gap, V_rev)**. V_rev alone grows with the
 drive 4πδ, which the damping sets (eq. 9): for a well-damped pair (I = 1e-3 kg·m²,
 c = 10 N·m·s/rad, 30 mm, 3000 rpm: δ = 200) it allowed 3.8e3 m/s at the pitch line, while
 no disturbance can carry the teeth faster than V_gap = 5.5 m/s across 0.1 mm of backlash.
-V bounds the speed of the first impact after such a disturbance; it does not bound a
+V_gap bounds the speed of the first impact after such a disturbance; it does not bound a
 sustained rattle, which the census finds as an attractor and reports with the
 attractor's own impact speeds (its exact orbit's events, or a run on the attractor).
 simulate's default start y' = 2πδ may lie outside (it is not a disturbance of the
@@ -96,7 +100,7 @@ from dataclasses import asdict, dataclass, field
 from .errors import GearRattleError
 from .params import Params, positive
 
-__all__ = ["Gearbox", "from_physical", "start_box", "start_speed_bound", "max_damping", "census", "Census", "Assessment", "assess", "FORCING",
+__all__ = ["Gearbox", "from_physical", "start_box", "start_speed_bound", "reachable", "sample_starts", "max_damping", "census", "Census", "Assessment", "assess", "FORCING",
            "STARTS", "CHUNK"]
 
 FORCING = ("derived", "paper")
@@ -219,27 +223,28 @@ def max_damping(inertia: float, mesh_stiffness: float, pitch_radius: float) -> f
 
 # -- the census ---------------------------------------------------------------------------
 
+def _flight_speed(F: float, delta: float, d):
+    """U(d): the speed after a run of length d from rest with u' = F − δu (module
+    docstring): −x − ln(1 − x) = dδ²/F solved for x = δU/F (vectorised bisection; the
+    series x ≈ √(2a) − 2a/3 below a = 1e-12)."""
+    import numpy as np
+    a = np.atleast_1d(np.asarray(d, dtype=float)) * delta * delta / F
+    lo, hi = np.zeros_like(a), np.ones_like(a)
+    for _ in range(64):  # the left side increases from 0 to ∞ on (0, 1); 2^-64 < 1e-19
+        mid = 0.5 * (lo + hi)
+        below = -mid - np.log1p(-mid) < a
+        lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+    x = np.where(a < 1e-12, np.sqrt(2 * a) - 2 * a / 3, hi)
+    return x * F / delta
+
+
 def start_speed_bound(p: Params) -> dict:
     """The bound V on the starts' |y'| (module docstring: V = min(V_gap, V_rev)), with
     both terms: ``gap`` = U(2β), the speed the forcing F = 4πδ + ε gives teeth at relative
     rest across the whole backlash against the damping; ``revolution`` = 4πδ + 2ε/π."""
     d = p.delta
     F = 4 * math.pi * d + p.eps
-    a = 2 * p.beta * d * d / F  # −x − ln(1 − x) = a, x = δU/F
-    if a < 1e-12:  # the series of −x − ln(1 − x) = x²/2 + x³/3 + …, inverted: x ≈ √(2a) − 2a/3
-        x = math.sqrt(2 * a) - 2 * a / 3
-    else:
-        lo, hi = 0.0, 1.0
-        for _ in range(200):  # bisection: the left side increases from 0 to ∞ on (0, 1)
-            mid = 0.5 * (lo + hi)
-            if -mid - math.log1p(-mid) < a:
-                lo = mid
-            else:
-                hi = mid
-            if hi - lo <= 1e-15 * hi:
-                break
-        x = hi
-    gap = x * F / d
+    gap = float(_flight_speed(F, d, 2 * p.beta)[0])
     rev = 4 * math.pi * d + 2 * p.eps / math.pi
     return {"V": min(gap, rev), "gap": gap, "revolution": rev, "by": "gap" if gap <= rev else "revolution"}
 
@@ -252,6 +257,40 @@ def start_box(p: Params, start_speed: float | None = None) -> tuple[tuple[float,
     else:
         V = start_speed_bound(p)["V"]
     return (-p.beta, p.beta), (-V, V)
+
+
+def reachable(p: Params, y, v):
+    """Whether each start (y, y') is reachable in operation (module docstring): a start
+    moving toward a wall has at most the speed U(run) the forcing gives from relative
+    rest over the run from the wall behind it (y + β moving up, β − y moving down), and
+    at most V_rev."""
+    import numpy as np
+    y, v = np.asarray(y, dtype=float), np.asarray(v, dtype=float)
+    F = 4 * math.pi * p.delta + p.eps
+    run = np.clip(np.where(v >= 0, y + p.beta, p.beta - y), 0.0, 2 * p.beta)
+    cap = np.minimum(_flight_speed(F, p.delta, run), start_speed_bound(p)["revolution"])
+    return np.abs(v) <= cap
+
+
+def sample_starts(p: Params, n: int, seed: int = 0, start_speed: float | None = None):
+    """``n`` seeded starts (y, y'): uniform over the box of :func:`start_box` when
+    ``start_speed`` is given; otherwise uniform over the states reachable in operation
+    (:func:`reachable`, inside that box), by rejection: seeded uniform draws over the box
+    (census.random_starts), the first n reachable ones kept (deterministic in seed)."""
+    import numpy as np
+
+    from .census import random_starts
+    yr, vr = start_box(p, start_speed)
+    if start_speed is not None:
+        return random_starts(n, yr, vr, seed=seed)
+    ys, vs, k = [], [], 0
+    while sum(len(a) for a in ys) < n:
+        y, v = random_starts(2 * n + 16, yr, vr, seed=[seed, k])
+        ok = reachable(p, y, v)
+        ys.append(y[ok])
+        vs.append(v[ok])
+        k += 1
+    return np.concatenate(ys)[:n], np.concatenate(vs)[:n]
 
 
 def default_periods(p: Params, m_max: int) -> int:
@@ -502,7 +541,7 @@ def census(p: Params, *, starts: int = STARTS, seed: int = 0, periods: int | Non
     import numpy as np
 
     from . import executor
-    from .census import merge, names, random_starts, reached
+    from .census import merge, names, reached
     from .params import whole
     starts = whole("starts", starts, 1, 100_000)
     m_max = whole("census m_max", m_max, 1, 200)
@@ -515,7 +554,7 @@ def census(p: Params, *, starts: int = STARTS, seed: int = 0, periods: int | Non
     bound = ({"V": positive("start_speed", start_speed), "by": "given"} if start_speed is not None
              else start_speed_bound(p))
     yr, vr = start_box(p, start_speed)
-    y0, v0 = random_starts(starts, yr, vr, seed=seed)
+    y0, v0 = sample_starts(p, starts, seed, start_speed)
     spec = dict(delta=p.delta, eps=p.eps, beta=p.beta, kappa=p.kappa, r=1.0, t0=float(t0), periods=budget,
                 m_max=m_max, rtol=1e-7, keep=0)  # the census's default back end (the compiled kernel)
     if workers > 1 or scheduler:
