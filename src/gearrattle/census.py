@@ -400,6 +400,9 @@ class Attractor:
 class _Refiner:
     """Exact orbits of the period-m candidates a chunk meets, and their neighbourhoods."""
 
+    #: Halvings of the proven radius tried below 8× the sampled one (:meth:`_proven_radius`).
+    PROVE_STEPS = 8
+
     def __init__(self, params: Params, r: float, scale):
         self.p, self.r, self.scale = params, r, scale
         self.failed = []  # (m, point): seeds the engine refused or found unstable
@@ -461,7 +464,6 @@ class _Refiner:
     def _neighbourhoods(self, ph, pts, m, orb=None):
         """r*, V⁻¹ (in scaled coordinates) and whether r* is proven, at each strobe point
         (module docstring)."""
-        from .kernel import run_kernel
         S = np.diag(1 / self.scale)
         radii, frames = np.zeros(m), np.zeros((m, 2, 2))
         proven = np.zeros(m, dtype=bool)
@@ -485,33 +487,41 @@ class _Refiner:
             rho = max(rho, float(np.linalg.norm(L, 2)))  # = max|λ| up to rounding
             if not rho < 1:
                 continue
-            r_proven = self._proven_radius(orb, k, Vi, pts[k], m)
+            # The sampled radius first (one kernel call), then the proof, started near it.
+            r_sampled = self._sampled_radius(ph, k, pts, m, V, Vi, L, rho, want)
+            r_proven = self._proven_radius(orb, k, Vi, pts[k], m, r_sampled)
             if r_proven is not None:
                 radii[k], proven[k] = r_proven, True
-                continue
-            # Probes: _PROBE_DIRECTIONS directions at radii h and h/2 in w, one kernel call.
-            # The remainder must scale like |w|² (else K is not a second-order constant here).
-            th = np.linspace(0, 2 * math.pi, _PROBE_DIRECTIONS, endpoint=False)
-            W = np.concatenate([np.stack([np.cos(th), np.sin(th)], axis=1) * h for h in (_PROBE, _PROBE / 2)])
-            X = pts[k] + (W @ V.T) * self.scale
-            res = run_kernel(self.p.delta, self.p.eps, self.p.beta, self.p.kappa, y0=X[:, 0], v0=X[:, 1],
-                             t0=ph + k, periods=m, r=self.r)
-            cols = (0, 1) if self.p.kappa is None else (2, 3)
-            same = bool(np.all(res.status == 0) and np.all(res.counts[:, cols[0]] == want[0])
-                        and np.all(res.counts[:, cols[1]] == want[1]))
-            W1 = ((res.final[:, 1:] - pts[k]) / self.scale) @ Vi.T
-            R = np.linalg.norm(W1 - W @ L.T, axis=1) / np.linalg.norm(W, axis=1) ** 2
-            K = float(R.max())
-            n = _PROBE_DIRECTIONS
-            a, b = float(R[:n].max()), float(R[n:].max())  # at h and at h/2
-            # (Below 1e-6 the remainder is rounding noise of the map, 1e-16 over h².)
-            quad = max(a, b) < 1e-6 or (b <= 2 * a and a <= 2 * b)
-            if same and quad:
-                K = max(K * _K_SAFETY, 1e-300)
-                radii[k] = min(_PROBE, (1 - rho) / (2 * K))
+            else:
+                radii[k] = r_sampled
         return radii, frames, proven
 
-    def _proven_radius(self, orb, k, Vi, centre, m):
+    def _sampled_radius(self, ph, k, pts, m, V, Vi, L, rho, want):
+        """The sampled r* = (1 − ρ)/(2K) at strobe point k (module docstring), or 0."""
+        from .kernel import run_kernel
+        # Probes: _PROBE_DIRECTIONS directions at radii h and h/2 in w, one kernel call.
+        # The remainder must scale like |w|² (else K is not a second-order constant here).
+        th = np.linspace(0, 2 * math.pi, _PROBE_DIRECTIONS, endpoint=False)
+        W = np.concatenate([np.stack([np.cos(th), np.sin(th)], axis=1) * h for h in (_PROBE, _PROBE / 2)])
+        X = pts[k] + (W @ V.T) * self.scale
+        res = run_kernel(self.p.delta, self.p.eps, self.p.beta, self.p.kappa, y0=X[:, 0], v0=X[:, 1],
+                         t0=ph + k, periods=m, r=self.r)
+        cols = (0, 1) if self.p.kappa is None else (2, 3)
+        same = bool(np.all(res.status == 0) and np.all(res.counts[:, cols[0]] == want[0])
+                    and np.all(res.counts[:, cols[1]] == want[1]))
+        W1 = ((res.final[:, 1:] - pts[k]) / self.scale) @ Vi.T
+        R = np.linalg.norm(W1 - W @ L.T, axis=1) / np.linalg.norm(W, axis=1) ** 2
+        K = float(R.max())
+        n = _PROBE_DIRECTIONS
+        a, b = float(R[:n].max()), float(R[n:].max())  # at h and at h/2
+        # (Below 1e-6 the remainder is rounding noise of the map, 1e-16 over h².)
+        quad = max(a, b) < 1e-6 or (b <= 2 * a and a <= 2 * b)
+        if same and quad:
+            K = max(K * _K_SAFETY, 1e-300)
+            return min(_PROBE, (1 - rho) / (2 * K))
+        return 0.0
+
+    def _proven_radius(self, orb, k, Vi, centre, m, near=0.0):
         """The radius (in w) of a ball round strobe point k that certify.contraction_ball
         proves P^m maps into itself as a contraction, shrunk by the distance between its
         centre (the orbit in ball arithmetic) and the float centre the census tests
@@ -520,8 +530,15 @@ class _Refiner:
         if orb is None or m > _PROVE_M_MAX:
             return None
         try:
-            from .certify import contraction_ball
-            res = contraction_ball(orb, point=k, frame=Vi, convention="binary")
+            from .certify import CONTRACT_RHO_MAX, contraction_ball
+            # Budget: the search for the largest proven radius starts at 8× the sampled radius
+            # ``near`` (not at CONTRACT_RHO_MAX), goes down at most PROVE_STEPS halvings
+            # (without a sampled radius: from 8·_PROBE, twice as many) and proves each radius
+            # over one box (no subdivided retries upwards, 16 box evaluations each): a few ball
+            # evaluations instead of tens (8 s for an orbit of three contacts).
+            kw = (dict(rho_max=min(CONTRACT_RHO_MAX, 8 * near), steps=self.PROVE_STEPS, subdivide=1) if near > 0
+                  else dict(rho_max=min(CONTRACT_RHO_MAX, 8 * _PROBE), steps=2 * self.PROVE_STEPS, subdivide=1))
+            res = contraction_ball(orb, point=k, frame=Vi, convention="binary", **kw)
         except (GearRattleError, ImportError):
             return None
         if not res.get("proven"):
