@@ -282,3 +282,104 @@ def test_rattle_durations_are_exact():
         st = c.transient[i]
         assert st["impacts"] == sum(e[1] == "contact_entry" for e in run.events)
         assert st["rattle_hz"] == pytest.approx(30 * st["impacts"] / c.rattled_for[i])
+
+
+# -- issue 16: refinement speed, unrefined candidates, run-time estimate, --store, --max-minutes --
+
+def _count_mp(monkeypatch):
+    """Counters of mpmath LU solves and of mpmath residual evaluations of the engine."""
+    import mpmath
+
+    from gearrattle import engine
+    calls = {"lu": 0, "res": 0}
+    lu, res = mpmath.lu_solve, engine.Shooting.residuals
+
+    def lu_solve(*a, **k):
+        calls["lu"] += 1
+        return lu(*a, **k)
+
+    def residuals(self, ctx, x):
+        calls["res"] += ctx is mpmath.mp
+        return res(self, ctx, x)
+
+    monkeypatch.setattr(mpmath, "lu_solve", lu_solve)
+    monkeypatch.setattr(engine.Shooting, "residuals", residuals)
+    return calls, res
+
+
+def test_refinement_converges_in_float64_and_polishes_without_mpmath_lu(monkeypatch):
+    # The P(1,1,0) orbit of the Fig. 17 parameters (impacting): the float Newton converges,
+    # the polish to 30 digits takes a few mpmath residuals and no mpmath LU, and the root is
+    # mpmath.findroot's (from it, at 40 digits) to 1e-35.
+    import mpmath
+
+    from gearrattle import engine
+    from gearrattle.params import Params
+    calls, res = _count_mp(monkeypatch)
+    o = engine.refine(Params(5e-5, 1e-4, 6e-4, None), 5.164e-4, 1.9e-8, 0.0, 1, digits=30)
+    assert str(o.type) == "P(1,1,0)" and calls["lu"] == 0 and 1 <= calls["res"] <= engine._POLISH_STEPS + 1
+    sh = o.shooting
+    with mpmath.workdps(40):
+        x = mpmath.findroot(lambda *x: res(sh, mpmath.mp, x), o.x, J=lambda *x: sh.jacobian(mpmath.mp, x),
+                            tol=mpmath.mpf(10) ** -38)
+        assert max(abs(a - b) for a, b in zip(x, o.x)) < mpmath.mpf(10) ** -35
+
+
+def test_a_seed_without_a_float_root_is_refused_without_mpmath(monkeypatch):
+    # Two contacts a period with tiny speeds at the Fig. 17 parameters (PWL): no root near
+    # them. The float64 Newton says so; mpmath is never asked (the old path spent minutes
+    # in mpmath Newton from such seeds, issue 16).
+    from gearrattle import engine
+    from gearrattle.itinerary import Event
+    from gearrattle.params import Params
+    calls, _ = _count_mp(monkeypatch)
+    seed = [Event(0.1, "+", 1e-4, 1e-4, 1e-3), Event(0.6, "-", 1e-4, 1e-4, 1e-3)]
+    with pytest.raises(engine.NoOrbit, match="float64 Newton") as exc:
+        engine.solve(seed, 1, Params(5e-5, 1e-4, 6e-4, 1e8))
+    assert exc.value.reason == "no root" and calls == {"lu": 0, "res": 0}
+
+
+def test_unrefined_candidates_are_reported():
+    # A candidate the engine refuses is kept by the census chunk (and design lists it) with its
+    # seed and reason, not dropped.
+    import numpy as np
+
+    from gearrattle.census import _Refiner
+    from gearrattle.params import Params
+    p = Params(5e-5, 1e-4, 6e-4, 1e8)
+    ref = _Refiner(p, 1.0, np.array([p.beta, 2 * math.pi * p.beta]))
+    # (a period-3 seed from mid-gap at the Fig. 17 parameters: Newton walks to another orbit)
+    assert ref.attractor(0.3, 0.0, 1e-6, 3) is None and len(ref.refused) == 1
+    u = ref.refused[0]
+    assert (u["m"], u["t"], u["y"], u["v"], u["reason"]) == (3, 0.3, 0.0, 1e-6, "wandered")
+    assert "Newton left the seed" in u["message"] and u["seconds"] >= 0 and len(ref.failed) == 1
+
+
+def test_estimate_store_resume_and_max_minutes(tmp_path):
+    # The pilot's estimate goes to stderr before the work; --store keeps each chunk and a
+    # rerun recomputes none of them; --max-minutes ends with a partial verdict whose fractions
+    # are over the starts that ran, the rest counted as not run.
+    args = [*QUIET, "--starts", "32", "--chunk", "8", "--json"]
+    st = str(tmp_path / "d.zarr")
+    a = run(*args, "--store", st)
+    assert a.returncode == 0, a.stderr
+    assert "design: estimate: at most" in a.stderr and "events/s" in a.stderr
+    da = json.loads(a.stdout)
+    assert schema.validate(da) == [] and da["census"]["complete"] and da["census"]["resumed_chunks"] == 0
+    assert da["census"]["estimate"]["events_per_s"] > 0 and da["census"]["run"] == 32
+    b = run(*args, "--store", st)
+    assert b.returncode == 0, b.stderr
+    db = json.loads(b.stdout)
+    assert db["census"]["resumed_chunks"] == 4 and db["census"]["estimate"] is None
+    keep = ("fractions", "intervals", "attractors", "transients", "undecided", "events")
+    assert {k: db["census"][k] for k in keep} == {k: da["census"][k] for k in keep}
+    c = run(*args, "--max-minutes", "1e-9")  # ends after the first chunk
+    assert c.returncode == 0, c.stderr
+    dc = json.loads(c.stdout)
+    cc = dc["census"]
+    assert schema.validate(dc) == [] and not cc["complete"] and cc["run"] == 8
+    assert cc["not_run"]["count"] == 24 and cc["not_run"]["starts"] == list(range(8, 32))
+    assert dc["verdict"].startswith("Partial census: 8 of 32 sampled starts ran")
+    assert cc["intervals"]["silent"][0] == pytest.approx(0.6756, abs=1e-3)  # Wilson, 8 of 8
+    t = run(*[x for x in args if x != "--json"], "--max-minutes", "1e-9")
+    assert "PARTIAL: 8 of 32 starts ran" in t.stdout
