@@ -233,7 +233,7 @@ def census_json(r) -> dict | None:
                             "gap": sb.get("gap"), "revolution": sb.get("revolution")},
             "complete": c.complete, "run": c.run, "not_run": {"count": len(nr), "starts": nr},
             "max_minutes": c.max_minutes, "store": c.store, "resumed_chunks": c.resumed,
-            "estimate": c.estimate, "events": c.events,
+            "estimate": c.estimate, "events": c.events, "block": c.block,
             "events_per_s": c.events / c.seconds if c.seconds > 0 else None,
             "unrefined": c.unrefined,
             "periods": c.periods, "m_max": c.m_max, "chunks": c.chunks, "executor": c.executor,

@@ -410,6 +410,7 @@ class Census:
     max_minutes: float | None = None
     store: str | None = None
     resumed: int = 0
+    block: int = 0
 
     @property
     def run(self) -> int:
@@ -493,6 +494,27 @@ def pilot(p: Params, y0, v0, t0: float, budget: int, starts: int, parallel: int 
             "events_per_s": rate, "upper_s": upper}
 
 
+def census_block(p: Params, y0, v0, t0: float, budget: int) -> int:
+    """Periods per kernel call and between verdict checks of design's census (census_chunk's
+    ``block``): 8·2^j, j ≤ 4 the larger of the census's own rule for busy rows (j =
+    ⌊log2(events per period / 8)⌋, from the kernel on up to 8 of the starts for their first
+    8 periods: deterministic, so every back end and a resumed run use the same block) and
+    ⌊log2(budget / 128)⌋. Why: each call and check has a fixed cost (~1 ms, far more on a
+    loaded machine), which with 8-period calls at a few events per period was ~90 % of the
+    README gearbox's census (a chunk of 16 starts: 5.3 s at block 8, 0.52 s at 64); a start
+    runs at most one block past its verdict, ≤ budget/16 periods."""
+    import numpy as np
+
+    from .kernel import run_kernel
+    k = min(8, len(y0))
+    res = run_kernel(p.delta, p.eps, p.beta, p.kappa, y0=np.asarray(y0[:k], dtype=float),
+                     v0=np.asarray(v0[:k], dtype=float), t0=t0, periods=8, r=1.0, threads=1)
+    rate = float(res.counts.sum()) / (8 * k)
+    j_rate = math.floor(math.log2(max(rate, 1.0) / 8))
+    j_budget = math.floor(math.log2(max(budget, 1) / 128))
+    return 8 * 2 ** int(min(4, max(0, j_rate, j_budget)))
+
+
 def _store(path, identity, starts, chunk):
     """The design's resumable store (store.SweepStore): a chunk's code per start in the
     dataset, its whole census_chunk output in the chunk's marker."""
@@ -556,7 +578,8 @@ def census(p: Params, *, starts: int = STARTS, seed: int = 0, periods: int | Non
     yr, vr = start_box(p, start_speed)
     y0, v0 = sample_starts(p, starts, seed, start_speed)
     spec = dict(delta=p.delta, eps=p.eps, beta=p.beta, kappa=p.kappa, r=1.0, t0=float(t0), periods=budget,
-                m_max=m_max, rtol=1e-7, keep=0)  # the census's default back end (the compiled kernel)
+                m_max=m_max, rtol=1e-7, keep=0,  # the census's default back end (the compiled kernel)
+                block=census_block(p, y0, v0, t0, budget))
     if workers > 1 or scheduler:
         spec["threads"] = 1  # one serial kernel per worker process (census.py: a forked thread pool dies)
     tasks = [(f"starts-{i:06d}", (spec, y0[i:i + chunk], v0[i:i + chunk])) for i in range(0, starts, chunk)]
@@ -564,7 +587,7 @@ def census(p: Params, *, starts: int = STARTS, seed: int = 0, periods: int | Non
     st = None
     if store is not None:
         identity = {"command": "design", **{k: spec[k] for k in ("delta", "eps", "beta", "kappa", "r", "t0",
-                                                                 "periods", "m_max", "rtol")},
+                                                                 "periods", "m_max", "rtol", "block")},
                     "starts": starts, "seed": seed, "chunk": chunk, "v_bound": float(vr[1])}
         st = _store(store, identity, starts, chunk)
         for key in st.done():
@@ -646,7 +669,7 @@ def census(p: Params, *, starts: int = STARTS, seed: int = 0, periods: int | Non
                              for i, pr in undecided.items()},
                   transient=transient, seconds=time.time() - t1, unrefined=unrefined, speed_bound=bound,
                   estimate=est, events=int(nev.sum()), complete=complete, max_minutes=max_minutes,
-                  store=None if st is None else st.path, resumed=resumed)
+                  store=None if st is None else st.path, resumed=resumed, block=int(spec["block"]))
 
 
 def _attractor_stats(p, a, members, ran, final, t0, g):

@@ -129,7 +129,8 @@ DESIGN_CENSUS = {"starts": int, "seed": int, "t0": NUMBER, "y_range": [NUMBER], 
                  # the pilot's run-time estimate (design.pilot), null when nothing was left to run
                  "estimate": Null({"starts": int, "periods": int, "events": int, "seconds": NUMBER,
                                    "events_per_period": NUMBER, "events_per_s": Null(NUMBER), "upper_s": NUMBER}),
-                 "events": int, "events_per_s": Null(NUMBER),
+                 # boundary events simulated, per wall second; periods per kernel call (design.census_block)
+                 "events": int, "events_per_s": Null(NUMBER), "block": int,
                  # candidate cycles the engine did not turn into a stable attractor (census._Refiner)
                  "unrefined": [{"chunk": str, "m": int, "t": NUMBER, "y": NUMBER, "v": NUMBER, "reason": str,
                                 "message": str, "seconds": NUMBER, "type?": str, "multipliers?": [[NUMBER]]}],
