@@ -2,7 +2,8 @@
 
 Each row runs the census of ``design`` (design.census, in-process: the compiled kernel on
 numba's threads) for one gear pair and reports its contact events over its wall time
-(census.seconds: pilot, chunks, probes and the attractors' statistics included). The
+(census.seconds: pilot, chunks, probes and the attractors' statistics included), and
+per CPU second of the process (the wall rate on a shared machine is its share). The
 baseline, measured in the same run, is the pilot's own rate (design.pilot: the bare
 kernel on up to 8 of the starts), so the ratio is the share of the kernel's speed the
 whole census keeps (refinements, verdict checks, probes cost the rest). The gearboxes:
@@ -45,8 +46,9 @@ def one(name: str, starts: int = 64, workers: int = 1):
     si, forcing, periods = GEARBOXES[name]
     nd = from_physical(**si, forcing=forcing)
     p = Params(nd["delta"], nd["eps"], nd["beta"], nd["kappa"])
-    t = time.perf_counter()
+    t, cpu = time.perf_counter(), time.process_time()
     c = census(p, starts=starts, periods=periods, gearbox=Gearbox(**si), workers=workers)
+    c.cpu_seconds = time.process_time() - cpu  # every thread of this process (in-process census)
     return time.perf_counter() - t, c
 
 
@@ -62,9 +64,15 @@ def run() -> list[dict]:
         rows.append(dict(name=f"design census, {name} ({c.starts} starts, ≤ {c.periods} periods)",
                          value=rate, unit="ev/s", baseline=base, ratio=rate / base if base else None,
                          target="≥ 1e6 events/s; ratio: of the bare kernel's rate (pilot)"))
+        rows.append(dict(name="  … per CPU second (a shared machine: the wall rate is its share)",
+                         value=c.events / c.cpu_seconds, unit="ev/s", baseline=None, ratio=None,
+                         target="(informational)"))
         rows.append(dict(name=f"  … wall {t:.1f} s, {c.events:.3g} events; {fr}; unrefined {len(c.unrefined)}",
                          value=t, unit="s", baseline=c.estimate["upper_s"] if c.estimate else None,
                          ratio=None, target="≤ 30 s; baseline: the pilot's upper estimate"))
+    import os
+    rows.append(dict(name="  load average (1 min) after the bench", value=os.getloadavg()[0], unit="",
+                     baseline=None, ratio=None, target="(informational)"))
     return rows
 
 

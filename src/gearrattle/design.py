@@ -328,19 +328,43 @@ def _census_task(spec, y0, v0):
     return census_chunk(spec, y0, v0)
 
 
+def _probes(p: Params, t, y, v, periods: float) -> list[dict]:
+    """Event statistics of the exact trajectories from (y, y') at t over ``periods`` (one
+    compiled kernel call for all of them, kernel.run_kernel; the interpreted simulate()
+    took 34 of 41 s of the tiny-backlash census): contact entries (PWL; impacts, impacting
+    model) per period, their speeds |y'|, and whether contact was lost (rattling) at all."""
+    import numpy as np
+
+    from .kernel import run_kernel
+    t, y, v = (np.atleast_1d(np.asarray(a, dtype=float)) for a in np.broadcast_arrays(t, y, v))
+    if not t.size:
+        return []
+    kw = dict(periods=periods, r=1.0, max_events=2_000_000)
+    E = 64 * int(math.ceil(periods)) + 16
+    res = run_kernel(p.delta, p.eps, p.beta, p.kappa, y0=y, v0=v, t0=t, events=E, **kw)
+    rows = [(res, i) for i in range(t.size)]
+    over = np.nonzero(res.n_events_total > E)[0]
+    if over.size:  # more events than recorded: those again, with room for all
+        r2 = run_kernel(p.delta, p.eps, p.beta, p.kappa, y0=y[over], v0=v[over], t0=t[over],
+                        events=int(res.n_events_total[over].max()), **kw)
+        for j, i in enumerate(over):
+            rows[i] = (r2, j)
+    hits = (0, 1) if p.kappa is None else (2, 3)  # impacts, or contact entries (kernel.KINDS)
+    out = []
+    for i, (r, j) in enumerate(rows):
+        n = int(r.n_events_total[j])
+        code, vel = r.event_code[j, :n], r.event_velocity[j, :n]
+        speeds = [abs(float(x)) for x in vel[np.isin(code, hits)]]
+        lost = bool(np.any(np.isin(code, (0, 1, 4, 5))))  # an impact or a contact exit
+        span = float(r.final[j, 0]) - float(t[i])
+        out.append({"periods": span, "events_per_period": len(speeds) / span if span > 0 else 0.0,
+                    "speeds": speeds, "rattling": lost})
+    return out
+
+
 def _probe(p: Params, t: float, y: float, v: float, periods: float) -> dict:
-    """Event statistics of the exact trajectory from (y, y') at t over ``periods``:
-    contact entries (PWL; impacts, impacting model) per period, their speeds |y'|, and
-    whether contact was lost (rattling) at all."""
-    from .simulation import simulate
-    tr = simulate(p.delta, p.eps, p.beta, p.kappa, y0=float(y), v0=float(v), t0=float(t), periods=periods,
-                  max_events=2_000_000)
-    hits = ("impact",) if p.kappa is None else ("contact_entry",)
-    speeds = [abs(float(e[3])) for e in tr.events if e[1] in hits]
-    lost = any(e[1] in ("contact_exit", "impact") for e in tr.events)
-    span = float(tr.final[0]) - float(t)
-    return {"periods": span, "events_per_period": len(speeds) / span if span > 0 else 0.0,
-            "speeds": speeds, "rattling": bool(lost)}
+    """:func:`_probes` of one state."""
+    return _probes(p, t, y, v, periods)[0]
 
 
 def _stats(speeds: list, rate: float, g: "Gearbox | None", mean=None, peak=None) -> dict:
@@ -483,7 +507,7 @@ def pilot(p: Params, y0, v0, t0: float, budget: int, starts: int, parallel: int 
         t1 = time.perf_counter()
         res = run_kernel(p.delta, p.eps, p.beta, p.kappa, periods=n, **kw)
         dt = time.perf_counter() - t1
-        ev = int(res.counts.sum())
+        ev = int(res.counts[:, :6].sum())  # boundary events (impacts, contact entries and exits), as census counts
         if dt >= 0.1 or n >= budget:
             break
         n *= 2
@@ -509,7 +533,7 @@ def census_block(p: Params, y0, v0, t0: float, budget: int) -> int:
     k = min(8, len(y0))
     res = run_kernel(p.delta, p.eps, p.beta, p.kappa, y0=np.asarray(y0[:k], dtype=float),
                      v0=np.asarray(v0[:k], dtype=float), t0=t0, periods=8, r=1.0, threads=1)
-    rate = float(res.counts.sum()) / (8 * k)
+    rate = float(res.counts[:, :6].sum()) / (8 * k)  # boundary events, as census_chunk's rule counts
     j_rate = math.floor(math.log2(max(rate, 1.0) / 8))
     j_budget = math.floor(math.log2(max(budget, 1) / 128))
     return 8 * 2 ** int(min(4, max(0, j_rate, j_budget)))
@@ -650,9 +674,8 @@ def census(p: Params, *, starts: int = STARTS, seed: int = 0, periods: int | Non
             if rattled[i] > 0:
                 transient[i] = {"periods": rattled[i], "impacts": int(hits[i]),
                                 **_stats([], hits[i] / rattled[i], gearbox, sp_mean[i], sp_max[i])}
-    undecided = {}
-    for i in np.nonzero(label == -1)[0]:
-        undecided[int(i)] = _probe(p, t0 + ran[i], final[i, 0], final[i, 1], PROBE_PERIODS)
+    und = np.nonzero(label == -1)[0]
+    undecided = dict(zip((int(i) for i in und), _probes(p, t0 + ran[und], final[und, 0], final[und, 1], PROBE_PERIODS)))
     atts = []
     for n, a, j in zip(names(glob), glob, range(len(glob))):
         members = np.nonzero(label == j)[0]
