@@ -11,7 +11,7 @@ import json
 import sys
 
 MODULES = ("bench.bench_startup", "bench.bench_pipeline", "bench.bench_simulate", "bench.bench_kernel",
-           "bench.bench_basins")
+           "bench.bench_basins", "bench.bench_design")
 
 
 def main(argv=None) -> int:

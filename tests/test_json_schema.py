@@ -118,8 +118,6 @@ def test_every_json_command_is_covered():
 def test_command_follows_the_schema(capsys, tmp_path, argv):
     text = run_text(capsys, argv, tmp_path)
     d = json.loads(text)
-    if argv[0] == "design" and "command" not in d:
-        pytest.xfail("design is not yet on the common envelope (cli._envelope)")
     assert d["command"] == argv[0]
     errs = schema.validate(d)
     assert not errs, "\n".join(errs[:20])
