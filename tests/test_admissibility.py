@@ -119,7 +119,8 @@ def test_pwl_orbits_report_the_freeplay_margin():
     for key, o in pwl.items():
         a, b = o.admissibility.margin, imp[key].admissibility.margin
         assert abs(a - b) < 0.01 * b
-        assert all(len(leg.turning) == 1 for leg in o.admissibility.legs if leg.regime != "freeplay")
+        contact = [leg for leg in o.admissibility.legs if leg.regime != "freeplay"]
+        assert contact and all(len(leg.turning) == 1 for leg in contact)
 
 
 def test_infinite_margin_is_null_in_json():

@@ -101,7 +101,7 @@ def test_cli_certify_json_and_text(capsys):
     assert cli.main(["orbits", "--m-max", "1", "--family", "P10", "--certify", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert validate(d) == []
-    assert all(o["certificate"]["certified"] for o in d["orbits"])
+    assert d["orbits"] and all(o["certificate"]["certified"] for o in d["orbits"])
     assert cli.main(["orbits", "--m-max", "1", "--family", "P10", "--certify"]) == 0
     out = capsys.readouterr().out
     assert out.count("certificate: proven at 128 bits") == 2
@@ -210,7 +210,7 @@ def test_continue_certify_period_doubling(argv):
     # continuation solves at the binary64 parameters, the certificate at the decimals as typed.
     assert _rel_close(c["parameter"]["value"], ev["exact"], 1e-14)
     assert d["certify"]["proven"] == d["certify"]["points"] == len(d["branch"])
-    assert all(p["orbit"]["certificate"]["certified"] for p in d["branch"])
+    assert d["branch"] and all(p["orbit"]["certificate"]["certified"] for p in d["branch"])
 
 
 def test_bifurcation_proof_fails_for_a_stated_reason():

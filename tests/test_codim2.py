@@ -38,7 +38,7 @@ def test_pd_line_ends_on_the_grazing_line(points):
         assert abs(scaled_test(mpmath.mp, sh, o.x, k, +1)) < 1e-20
         assert max(abs(r) for r in sh.residuals(mpmath.mp, o.x)) < 1e-20
     pd = next(q for q in p.located if q["curves"][0]["kind"] == "period-doubling")
-    assert all(abs(v) < 1e-20 for v in pd["residuals"].values())
+    assert pd["residuals"] and all(abs(v) < 1e-20 for v in pd["residuals"].values())
     # The exact orbit is admitted with the tangency; the multipliers are (−1, −e^(−mδ)) there.
     assert float(o.admissibility.margin) == pytest.approx(0, abs=1e-20)
     assert o.multipliers[0] == pytest.approx(-1)

@@ -149,7 +149,7 @@ def test_events_agree_with_locate(family, m, phase, delta, eps, beta, kappa, par
 def test_period_doubling_curve_meets_grazing(switched):
     curve = continuation.continue_curve(switched, "period-doubling", "beta", 5e-4)
     eps_pd = _eps_pd_p10(D)
-    assert all(_rel(v["eps"], eps_pd) < 1e-20 for v, _ in curve.points)  # β does not enter (65), (77)
+    assert curve.points and all(_rel(v["eps"], eps_pd) < 1e-20 for v, _ in curve.points)  # β does not enter (65), (77)
     ((kind, vals, orb),) = curve.codim2
     assert kind == "grazing+period-doubling" and "ends there" in curve.end
     ref = loci.locate("P10", 1, "out", "graze", delta=D, eps=float(vals["eps"]))
@@ -203,7 +203,7 @@ def test_switch_and_back_pwl():
     back = continuation.continue_orbit(orb2, "eps", 0.012, past_folds=True)
     ((kind, value, orb),) = back.events
     assert kind == "period-doubling" and _rel(value, pd) < 1e-20 and orb.period == 1
-    assert all(o.period == 2 and float(v) > float(value) for v, o in back.points)
+    assert back.points and all(o.period == 2 and float(v) > float(value) for v, o in back.points)
 
 
 def test_cli_continue_doubled_branch_back_json(capsys, switched):
@@ -217,7 +217,7 @@ def test_cli_continue_doubled_branch_back_json(capsys, switched):
     (ev,) = js["events"]
     assert ev["kind"] == "period-doubling" and ev["exact"].startswith("0.01256637354328229177594")
     assert ev["orbit"]["type"] == "P(1,1,0)" and "joins P(1,1,0)" in js["end"]
-    assert all(b["orbit"]["type"] == "P(2,2,0)" and b["eps"] > ev["eps"] for b in js["branch"])
+    assert js["branch"] and all(b["orbit"]["type"] == "P(2,2,0)" and b["eps"] > ev["eps"] for b in js["branch"])
 
 
 @pytest.mark.parametrize("args, says", [

@@ -81,7 +81,7 @@ def test_tiny_backlash_gearbox_reports_the_rattle():
     assert c["starts"] == 4 and c["periods"] == 32 and c["fractions"]["undecided"] == 1.0
     u = c["undecided"]
     assert u["count"] == 4 and u["still_rattling"] == 4 and u["still_rattling_interval"][0] > 0.4
-    assert all(x["rattling"] and x["rattle_hz"] > 100 and x["impact_speed_mean_mps"] > 1e-4 for x in u["probes"])
+    assert u["probes"] and all(x["rattling"] and x["rattle_hz"] > 100 and x["impact_speed_mean_mps"] > 1e-4 for x in u["probes"])
     assert c["v_range"][1] == pytest.approx(4 * math.pi / 3000 + 2 * d["params"]["eps"] / math.pi)
     t = run(*GEARBOX, *SHORT, "--periods", "32")  # text, derived forcing: the same gearbox rattles
     assert t.returncode == 0, t.stderr

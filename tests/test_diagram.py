@@ -85,7 +85,7 @@ def test_period_doubling_of_p110_out(reference):
             assert q["y"][-1] == pytest.approx(at["y"][0], abs=1e-6 * BETA)
     p2 = br["P(2,2,0)"]
     assert p2["points"][0]["value"] == pytest.approx(PD_EPS, rel=1e-13)  # closed by the period doubling
-    assert all(q["stable"] for q in p2["points"][1:])
+    assert len(p2["points"]) > 1 and all(q["stable"] for q in p2["points"][1:])
 
 
 def test_hysteresis_at_the_fold_of_p111_in(tmp_path):
@@ -95,9 +95,10 @@ def test_hysteresis_at_the_fold_of_p111_in(tmp_path):
                     families=0, settle=4000, store=str(tmp_path / "hyst.zarr"))
     up, down = ({q["value"]: q["label"] for q in sw["points"]} for sw in res["sweeps"])
     assert [sw["direction"] for sw in res["sweeps"]] == ["up", "down"]
-    above = [x for x in up if x > FOLD_EPS]
+    above, below = [x for x in up if x > FOLD_EPS], [x for x in up if x < FOLD_EPS]
+    assert above and below, sorted(up)
     assert all(down[x] == "P(1,1,1)" for x in above), down
-    assert all(down[x] != "P(1,1,1)" for x in up if x < FOLD_EPS), down
+    assert all(down[x] != "P(1,1,1)" for x in below), down
     assert all(up[x] != "P(1,1,1)" for x in up), up
     assert any(up[x] != down[x] for x in above)  # the sweeps disagree: two attractors coexist
     b = next(b for b in res["branches"] if b["type"] == "P(1,1,1)")

@@ -97,8 +97,10 @@ def test_events_read_alike_across_models(capsys):
     to O(1/√κ): the PWL v_in at +β is the impacting v_in there (section 7.2)."""
     imp = run_json(capsys, ["orbits", "--m-max", "1", "--family", "P11"])["orbits"]
     pwl = run_json(capsys, ["orbits", "--m-max", "1", "--family", "P11", "--kappa", "1e8"])["orbits"]
+    assert imp and len(imp) == len(pwl)
     for a, b in zip(imp, pwl):
         assert (a["type"], a["phase"]) == (b["type"], b["phase"])
+        assert a["events"] and len(a["events"]) == len(b["events"])
         for ea, eb in zip(a["events"], b["events"]):
             assert ea["wall"] == eb["wall"]
             assert eb["v_in"] == pytest.approx(ea["v_in"], rel=1e-2)

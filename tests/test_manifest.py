@@ -105,6 +105,7 @@ def test_roles_are_consistent_with_the_legs(fam):
         need = {"time", "speed"}
     else:
         opens = [i for i, lg in enumerate(legs) if lg["regime"] != "freeplay"]
+        assert opens
         need = {"time", "speed_in", "speed_out", "duration"}
         assert all(legs[(i + 1) % len(legs)]["regime"] == "freeplay" for i in opens)
         assert [legs[i]["regime"] for i in opens] == [f"contact_{'plus' if w == '+' else 'minus'}" for w in walls]

@@ -27,7 +27,7 @@ import inspect
 import math
 
 import pytest
-from hypothesis import HealthCheck, Phase, example, given, settings
+from hypothesis import HealthCheck, Phase, assume, example, given, settings
 from hypothesis import strategies as st
 
 from gearrattle import families
@@ -85,7 +85,16 @@ def survives(o, p: Params) -> str | None:
 
 
 def _check_all(p: Params):
+    """Every orbit listed at ``p`` survives simulation.
+
+    A point where nothing is listed checks nothing, so it is rejected (``assume``) and
+    Hypothesis draws another; if no draw lists an orbit the test fails (Unsatisfiable), so an
+    ``orbits`` that lists nothing cannot pass. (An explicit example may list nothing — issue 9's
+    β = 0.0014441, where the wrong root is refused and nothing else exists — and is then
+    skipped; the refusals themselves are tested below.)
+    """
     listed = orbits(p, m_max=2)
+    assume(listed)
     bad = [msg for msg in (survives(o, p) for o in listed) if msg]
     assert not bad, f"{len(bad)} of {len(listed)} listed orbit(s) do not survive simulation:\n" + "\n".join(bad)
 

@@ -67,7 +67,7 @@ def test_pwl_itinerary_alternates_and_contacts_last_contact_time(fig17_pwl):
     assert kinds[1::2] == ["contact_exit"] * len(kinds[1::2])
     tc = M.contact_time(D, K)  # eq. (34): ≈ π/√(2κ) ≈ 2.2e-4
     durs = [float(b[0]) - float(a[0]) for a, b in zip(tr.events[::2], tr.events[1::2])]
-    assert all(abs(x - tc) < 1e-3 * tc for x in durs)
+    assert durs and all(abs(x - tc) < 1e-3 * tc for x in durs)
     # Exit velocity ≈ −entry velocity × restitution of eq. (35).
     for a, b in zip(tr.events[::2], tr.events[1::2]):
         assert abs(b[3] / a[3] + 1) < 1e-4
@@ -96,8 +96,12 @@ def test_near_grazing_contact_is_not_missed():
     tr = simulate(D, E, B, K, y0=B - 1e-13, v0=1e-12, periods=0.5)
     assert tr.events and tr.events[0][1] == "contact_entry"
     assert tr.events[0][0] < 1e-4
-    # Moving away from −β after a touch: crosses nothing on the way up for a while.
-    tr = simulate(D, E, B, None, y0=-B, v0=1e-9, periods=0.5)
+    # Moving away from −β after a touch: no spurious second touch of −β; the first event is
+    # the flight's arrival at +β (t ≈ 1.95 here), an impact.
+    tr = simulate(D, E, B, None, y0=-B, v0=1e-9, periods=3)
+    assert tr.events, "the flight from −β never reached +β"
+    t1, kind, side, _ = tr.events[0]
+    assert (kind, side) == ("impact", +1) and t1 > 1, tr.events[:3]
     assert all(k == "impact" for _, k, _, _ in tr.events)
 
 
@@ -128,7 +132,7 @@ def test_restitution_reduces_speed_by_r():
     # Energy: with r < 1 the impact speed decays (one-sided, the drive pushes into +β);
     # with r = 1 it only drifts with the drive, staying within a few percent.
     speeds = [abs(e[3]) for e in imp[:8]]
-    assert all(b < a for a, b in zip(speeds, speeds[1:]))
+    assert len(speeds) >= 2 and all(b < a for a, b in zip(speeds, speeds[1:]))
     tr1 = simulate(D, E, B, None, y0=0.0, v0=V0, periods=20, r=1.0)
     s1 = [abs(e[3]) for e in tr1.events if e[1] == "impact"]
     assert max(s1) / min(s1) < 1.1
