@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from dataclasses import replace
 
 import sympy as sp
 
@@ -71,19 +72,21 @@ def slope(ds, errs) -> float:
 #: written "<class>[: detail]" or "agrees[; remark]"; see :func:`verdict_kind`.
 KINDS = ("agrees", "agrees to the stated order", "agrees, with a remark", "typo", "differs", "incomplete",
          "imprecise", "not checkable")
-#: Classes that set the paper right or doubt it: listed under "What disagrees".
-AGREEING = ("agrees", "agrees to the stated order", "not checkable")
+#: Classes that do not set the paper right. The others (typo, differs, incomplete,
+#: imprecise) are the rows listed under "What disagrees". A remark that finds the paper's
+#: text wrong is not an "agrees; …" remark: such a row is classed by what is wrong.
+AGREEING = ("agrees", "agrees to the stated order", "agrees, with a remark", "not checkable")
 
 
 def verdict_kind(verdict: str) -> str:
     """The class of a verdict (src/gearrattle/cli.py ``_verdict_kind`` mirrors this; the
-    audit test checks the two agree on every row)."""
+    audit test checks the two agree on every row). "agrees; <remark>" is "agrees, with a
+    remark"; "agrees (<note>)" and "agrees: <detail>" are "agrees"."""
     v = verdict.strip()
     if v.startswith("agrees to"):
         return "agrees to the stated order"
     if v.startswith("agrees"):
-        rest = v[len("agrees"):]
-        return "agrees, with a remark" if any(w in rest for w in ("typo", "wrong", "not remarked")) else "agrees"
+        return "agrees, with a remark" if v.startswith("agrees;") else "agrees"
     for kind in KINDS[3:]:
         if v.startswith(kind):
             return kind
@@ -123,3 +126,16 @@ def paper_order(rows):
         last = _anchor(r.equation) or last
         keyed.append((last, i, r))
     return [r for _, _, r in sorted(keyed, key=lambda x: (x[0], x[1]))]
+
+
+def quoted(rows):
+    """The rows with the paper's text, verbatim, in the "printed" column (derive/paper.py
+    ``quote``: a display or the sentence the row checks). The transcription the evidence was
+    computed from, where it differs, opens the evidence: "read as …"."""
+    from . import paper
+    out = []
+    for r in rows:
+        q = paper.quote(r.equation)
+        read = r.printed not in ("", "—", q)
+        out.append(replace(r, printed=q, evidence=(f"read as {r.printed}; " if read else "") + r.evidence))
+    return out

@@ -371,9 +371,18 @@ def _audit_rows(ex, v_exact, arg, theta, Mono, cpd, cfold, fold_c, pt, P):
                             "sympy on (75) and on the derived A₁", "agrees" if mod2 == 1 else "differs"))
     # 6.1.3 case 1 and (76)-(77).
     det = sp.simplify(Mono.det())
-    rows.append(order_claim("6.1.3 case 1: no multipliers e^{±iθ}", "λ₁λ₂ = det A₁ = e^{−δm} ≠ 1: no Neimark-Sacker",
-                            f"det A₁ = {sp.sstr(det)}", "sympy determinant of the derived (72)",
-                            "agrees" if sp.simplify(det - sp.exp(-delta * m)) == 0 else "differs"))
+    # Printed: "we require λ₁λ₂ = 1 = e^{−δm}". A pair e^{±iθ} needs λ₁λ₂ = 1, and
+    # λ₁λ₂ = det A₁ = e^{−δm} < 1 for δm > 0 rules it out: the second "=" is a typo for "≠".
+    import mpmath
+    with mpmath.workdps(40):
+        gap = 1 - mpmath.exp(-mpmath.mpf(1) / 1000)  # 1 − det A₁ at δ = 1/1000, m = 1
+    rows.append(order_claim("6.1.3 case 1: no multipliers e^{±iθ}", "λ₁λ₂ = 1 = e^{−δm}",
+                            f"λ₁λ₂ = det A₁ = {sp.sstr(det)} ≠ 1 for δm > 0",
+                            "sympy determinant of the derived (72); mpmath at delta=1/1000, m=1 (40 digits): "
+                            f"1 − det A₁ = {mpmath.nstr(gap, 6)}; a pair e^{{±iθ}} needs λ₁λ₂ = 1, which "
+                            "det A₁ = e^{−δm} < 1 rules out, so the conclusion (no Neimark-Sacker) stands",
+                            "typo: λ₁λ₂ = 1 = e^{−δm} should read λ₁λ₂ = 1 ≠ e^{−δm}"
+                            if sp.simplify(det - sp.exp(-delta * m)) == 0 and gap > 0 else "differs"))
     tr = sp.simplify(Mono.trace().subs(v, v_exact))  # on the orbit, v of (63), as (72) is printed
     pt76 = {**pt, phi: sp.Rational(49, 100)}
     C = sp.Symbol("C")

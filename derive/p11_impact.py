@@ -502,13 +502,24 @@ def errata(ex, Mono, lines, graze, e2):
                 note += ("; outside the region of interest: on the root(s) " + ", ".join(sp.sstr(r) for r in outside)
                          + " no sampled (β₁, m) has both 0 < ε₁ < 4π and v₂₁ > 0 (v₂₁ = "
                          + ", ".join(sp.sstr(sp.factor(v21.subs(eps1, r))) for r in outside) + " there)")
-                verdict = {("pd", "out", "odd"): "agrees; remark wrong: the '+' root is not in the region of interest",
+                # Every row with a root outside the region says so in its verdict, against the
+                # paper's remark after the display (quoted in the printed column).
+                verdict = {("pd", "out", "odd"): "differs: remark wrong: the '+' root is not in the region of "
+                                                 "interest either (neither root is); the formula agrees",
                            ("pd", "in", "odd"): "agrees; not remarked: the '+' root is never in the region of "
                                                 "interest (the '−' root is the period doubling of Fig. 13)",
+                           ("pd", "in", "even"): "agrees; as remarked, only the '+' root is in the region of "
+                                                 "interest (the '−' root is negative)",
                            ("pd", "out", "even"): "agrees; not remarked: neither root is in the region of interest",
                            ("fold", "in", "odd"): "not remarked: where 0 < ε < 4πδ the line has v₂ < 0 (v₂₁ = 0 "
                                                   "exactly at ε₁ = 4π), so no orbit has this +1 multiplier there",
-                           }.get((kind, *key))
+                           ("fold", "in", "even"): "agrees; as remarked, no relevant line: the root −4πδ is "
+                                                   "negative (and ε = 0 is the boundary)",
+                           ("fold", "out", "odd"): "agrees; as remarked, no relevant line: the root "
+                                                   "−16π²β/(m²π² − 4) is negative (and ε = 0 is the boundary)",
+                           ("fold", "out", "even"): "agrees; as remarked, both roots are on the boundary of the "
+                                                    "region of interest (ε = 0 and ε = 4πδ), not in it",
+                           }[(kind, *key)]
             shown = pr
             if len(pr) != len(der):
                 verdict = "; ".join(["incomplete: the trivial root ε = 0 is not printed"] + ([verdict] if verdict else []))

@@ -305,7 +305,7 @@ def errata(Mono, Phi1, Phi2):
              ((0, 0, beta), (0, 1, -v2), (1, 0, -beta), (1, 1, -v3), (2, 0, -beta), (2, 1, v4), (3, 0, beta),
               (3, 1, v1))]
     rows.append(compare("(151)", sp.Matrix(pr151), sp.Matrix(ITINERARY.residuals), pt,
-                        verdict="agrees (typo: σ in row 5 is σ₂)",
+                        verdict="typo: σ in row 5 is σ₂ (so read, (151) agrees)",
                         note="rows of (151) with y_c(ψ + σ) read as y_c(ψ + σ₂), against the builder's residuals"))
     rows[-1].printed = "(151) as printed, σ read as σ₂"
     rows[-1].derived = "builder residuals of `Itinerary` (150)"

@@ -4,7 +4,10 @@ Key verified results:
 - every equation number (1)-(152) printed in the paper has a row in generated/ERRATA.md;
 - every row has a verdict of a known class, and the summary at the top counts the table;
 - ``gearrattle errata`` classifies the verdicts exactly as the writer does;
-- no evidence string in derive/ carries a fitted order typed by hand.
+- no evidence string in derive/ carries a fitted order typed by hand;
+- the "printed" column quotes the paper: every piece of it occurs verbatim in the paper's
+  text (whitespace runs read as one space, the table's escaped bar as ``|``);
+- "What disagrees" lists exactly the rows whose verdict disagrees, and nothing that agrees.
 
 The paper is read from ``../shared/paper/backlash-oscillators.txt`` beside the clone (as
 in CI); the coverage test is skipped, saying so, only when that file is absent.
@@ -16,8 +19,8 @@ from pathlib import Path
 
 import pytest
 
-from derive.errata import KINDS, verdict_kind
-from gearrattle.cli import _verdict_kind
+from derive.errata import AGREEING, KINDS, verdict_kind
+from gearrattle.cli import _AGREEING, _verdict_kind
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT.parent / "shared" / "paper" / "backlash-oscillators.txt"
@@ -122,3 +125,84 @@ def test_evidence_citing_tests_names_the_test():
     for r in _table():
         if re.search(r"\btests?\b", r["evidence"]):
             assert "tests/test_" in r["evidence"], (r["equation"], r["evidence"][:120])
+
+
+# ----------------------------------------------------------------------------- the printed column
+
+#: Pieces of one row's printed column (derive/paper.py QUOTE_SEP).
+QUOTE_SEP = " … "
+
+
+def _norm(text: str) -> str:
+    """The documented normalisation: the table escapes "|" with a backslash; runs of whitespace
+    (the paper's line breaks) read as one space. Nothing else: no LaTeX is rewritten."""
+    return re.sub(r"\s+", " ", text.replace("\\|", "|")).strip()
+
+
+def test_printed_column_quotes_the_paper_verbatim():
+    if not PAPER.exists():
+        pytest.skip(f"the paper text is not beside the clone ({PAPER} is absent)")
+    paper = _norm(PAPER.read_text())
+    rows = _table()
+    assert len(rows) > 200
+    missing = [(r["equation"], piece[:90]) for r in rows for piece in _norm(r["printed"]).split(QUOTE_SEP.strip())
+               if piece.strip() not in paper]
+    assert not missing, f"{len(missing)} printed piece(s) not in the paper:\n" + "\n".join(map(str, missing[:20]))
+
+
+def test_quote_check_has_teeth():
+    """The transcription the table printed before (sympy's LaTeX, or "≠ 1" for "= 1") is not in the paper."""
+    if not PAPER.exists():
+        pytest.skip(f"the paper text is not beside the clone ({PAPER} is absent)")
+    paper = _norm(PAPER.read_text())
+    assert _norm(r"$\lambda_1\lambda_2 = 1 = e^{-\delta m}$") in paper
+    for wrong in ("λ₁λ₂ = det A₁ = e^{−δm} ≠ 1", r"$\left[\begin{matrix}0\\4 \pi \delta\end{matrix}\right]$"):
+        assert _norm(wrong) not in paper
+
+
+def test_6_1_3_case_1_is_quoted_and_a_typo():
+    """§6.1.3 (1) prints λ₁λ₂ = 1 = e^{−δm}; the derived det A₁ = e^{−δm} < 1 makes it a typo for ≠."""
+    (row,) = [r for r in _table() if r["equation"].startswith("6.1.3 case 1")]
+    assert r"\lambda_1\lambda_2 = 1 = e^{-\delta m}" in row["printed"]
+    assert verdict_kind(row["verdict"]) == "typo" and "≠" in row["verdict"]
+    assert "1 − det A₁ = 0.0009995" in row["evidence"]  # mpmath, 40 digits, δ = 1/1000, m = 1
+
+
+def test_rows_with_roots_outside_the_region_say_so_in_the_verdict():
+    """A row whose evidence finds a root outside the region of interest is not a bare
+    "agrees": its verdict states the finding, as (142), (144), (145) and (149) do."""
+    rows = [r for r in _table() if "outside the region of interest" in r["evidence"]]
+    assert {"(142) in-phase, m odd", "(144) out-of-phase, m odd", "(145) out-of-phase, m even",
+            "(149) out-of-phase, m even"} <= {r["equation"] for r in rows}
+    bare = [r["equation"] for r in rows if r["verdict"] == "agrees"]
+    assert not bare, bare
+    (r149,) = [r for r in rows if r["equation"].startswith("(149)")]
+    assert verdict_kind(r149["verdict"]) == "agrees, with a remark" and "boundary" in r149["verdict"]
+
+
+def _section(title: str) -> tuple[int, list[tuple[str, str]]]:
+    """(count in the heading, [(label, verdict)]) of the summary list headed ``title``."""
+    text = ERRATA.read_text()
+    m = re.search(rf"^## {re.escape(title)} \((\d+)\)\n\n((?:- .*\n)*)", text, re.M)
+    assert m, title
+    items = re.findall(r"^- \*\*(.+?)\*\* — (.+)$", m.group(2), re.M)
+    return int(m.group(1)), items
+
+
+def test_what_disagrees_lists_exactly_the_disagreeing_rows():
+    n, listed = _section("What disagrees")
+    rows = _table()
+    marked = [(r["equation"], r["verdict"]) for r in rows if verdict_kind(r["verdict"]) not in AGREEING]
+    assert marked and n == len(listed) == len(marked)
+    assert sorted(listed) == sorted(marked)
+    assert not [v for _, v in listed if v.startswith("agrees")]
+
+
+def test_remarks_are_listed_apart():
+    n, listed = _section("Agrees, with a remark")
+    marked = [(r["equation"], r["verdict"]) for r in _table() if verdict_kind(r["verdict"]) == "agrees, with a remark"]
+    assert marked and n == len(listed) == len(marked) and sorted(listed) == sorted(marked)
+
+
+def test_cli_reads_disagreement_as_the_writer_does():
+    assert set(_AGREEING) == set(AGREEING)

@@ -409,8 +409,7 @@ def _verdict_kind(verdict: str) -> str:
     if v.startswith("agrees to"):
         return "agrees to the stated order"
     if v.startswith("agrees"):
-        rest = v[len("agrees"):]
-        return "agrees, with a remark" if any(w in rest for w in ("typo", "wrong", "not remarked")) else "agrees"
+        return "agrees, with a remark" if v.startswith("agrees;") else "agrees"
     for kind in ("typo", "differs", "incomplete", "imprecise", "not checkable"):
         if v.startswith(kind):
             return kind
@@ -418,7 +417,7 @@ def _verdict_kind(verdict: str) -> str:
 
 
 #: Verdict classes that do not set the paper right (the rest are listed as disagreeing).
-_AGREEING = ("agrees", "agrees to the stated order", "not checkable")
+_AGREEING = ("agrees", "agrees to the stated order", "agrees, with a remark", "not checkable")
 
 
 def cmd_errata(a):
