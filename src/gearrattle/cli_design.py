@@ -119,7 +119,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="largest period the census tries, 1..200 (default 24)")
     c.add_argument("--start-speed-mm-s", metavar="MM_S", type=number("--start-speed-mm-s"), default=None,
                    help="bound on the starts' relative pitch-line speed [mm/s] (default: the largest speed the "
-                        "pair's own loads give its teeth, design.py's start_speed_bound)")
+                        "pair's own loads give its teeth: see design --help above)")
     c.add_argument("--store", metavar="PATH", default=None,
                    help="folder keeping each finished chunk of starts; the same command again resumes "
                         "(default: none, nothing is written)")
