@@ -54,7 +54,7 @@ def _rel(a, b):
 def _eps_pd_p10(delta, m=1):
     """The P(m,1,0) period doubling (impacting): cos 2πφ = −4πδ/ε (77) on the orbit (65)."""
     with mpmath.workdps(40):
-        d = mpmath.mpf(delta)
+        d = mpmath.mpf(repr(delta))  # the decimal typed, as the exact solve reads it
         c = 4 * mpmath.pi * m * d * mpmath.exp(-d * m) / (1 - mpmath.exp(-d * m)) + 2 * mpmath.pi * d * m - 4 * mpmath.pi
         k = ((d ** 2 + 4 * mpmath.pi ** 2) * c + 4 * mpmath.pi * d ** 2) / (2 * mpmath.pi)
         return mpmath.sqrt(k ** 2 + (4 * mpmath.pi * d) ** 2)

@@ -120,3 +120,9 @@ def test_basins_refuses_a_bad_grid(grid, y_range, v_range, says, tmp_path):
     with pytest.raises(GearRattleError, match=says):
         basins(Params(2e-3, 4e-3, 1e-2), grid, y_range, v_range, store=str(tmp_path / "s.zarr"), periods=10)
     assert not (tmp_path / "s.zarr").exists()
+
+
+def test_simulate_reads_kappa_inf_as_the_impacting_model():
+    from gearrattle.simulation import simulate
+    a, b = simulate(kappa=math.inf, periods=5), simulate(kappa=None, periods=5)
+    assert a.final == b.final and a.status == "ok"

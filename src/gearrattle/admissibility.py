@@ -320,6 +320,9 @@ def _verdict(legs, measures, tol, t_tol, grazing, beta) -> Admissibility:
         if max(ts) - min(ts) > t_tol:
             return _broken(legs, measures, tol, "grazes at more than one time: "
                            + "; ".join(f"{q.what} at t = {mpmath.nstr(q.t, 8)}" for q in small), "grazes twice")
+        # Name the graze by the measure nearest zero: where a zero-length contact and the
+        # flight's minimum beside it are one tangency, the contact's (exactly 0) says it.
+        small.sort(key=lambda q: abs(q.value))
         graze_t = small[0].t
         worst = _least([q for q in measures if q.value > tol]) or worst
     else:

@@ -685,7 +685,10 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
     p = Params(solved["delta"], solved["eps"], solved["beta"], kappa)
     x_exact = dict(zip(fam.unknowns, z[:n]))
     gen_orb = extra_out.pop("_orbit", None)  # the engine's orbit at the point (generic path)
-    adm = verify_point(fam, event, x_exact, m, p, digits)  # the legs from the unknowns hold at any r
+    # Checked at the parameters solved for: the given ones as typed, the free one exact (not its float).
+    from types import SimpleNamespace
+    p_exact = SimpleNamespace(**{**solved, free: z[n]}, kappa=kappa)
+    adm = verify_point(fam, event, x_exact, m, p_exact, digits)  # the legs from the unknowns hold at any r
     ok, reason, check = adm.ok, adm.reason, adm.message
     if not ok and event == "plus1":
         check += ("; on the +1 line (146) v₂₁ = 4β₁mπ²/(m²π² − 4) − mπ, negative wherever the line is "
@@ -697,7 +700,7 @@ def locate(family: str, m: int, phase: str, event: str, *, delta=None, eps=None,
            "type": fam.label(m), "m": m, "phase": phase, "given": given,
            "orbit": orbit, "orbit_exact": orbit_text, "digits": digits, "exact": exact_text,
            "verified": ok, "check": check, "reason": reason, "margin": _json_margin(adm.margin),
-           "multipliers": (_point_multipliers(fam, x_exact, m, p) if r == 1 else list(gen_orb.multipliers)),
+           "multipliers": (_point_multipliers(fam, x_exact, m, p_exact) if r == 1 else list(gen_orb.multipliers)),
            "in_regime": p.eps < 4 * math.pi * p.delta, **extra_out}
     if graze_tau:
         # The time of the graze itself, y' = 0 on y = −β (eq. 69), not measured from φ.

@@ -47,7 +47,7 @@ from .errors import GearRattleError
 # importable from here too.
 from .kernel import (CONTACT_MINUS, CONTACT_PLUS, COUNT_COLUMNS, FREEPLAY, KINDS,  # noqa: F401
                      STATUS, STUCK_MINUS, STUCK_PLUS, get_flavour, run_kernel)
-from .params import FIG17, PERIODS_MAX, T0_MAX, T0_WHY, _validate  # noqa: F401
+from .params import FIG17, PERIODS_MAX, T0_MAX, T0_WHY, _validate, impacting_kappa  # noqa: F401
 
 __all__ = [
     "simulate",
@@ -254,6 +254,7 @@ def simulate(delta: float = FIG17["delta"], eps: float = FIG17["eps"], beta: flo
     """
     if v0 is None:
         v0 = 2 * math.pi * float(delta)
+    kappa = impacting_kappa(kappa)  # κ = inf: the impacting model, as Params reads it
     _validate(delta, eps, beta, kappa, y0, v0, t0, periods, r)
     flavour = None if precision is not None else float_flavour(periods, warm=True)
     if precision is None:
@@ -435,6 +436,7 @@ def simulate_long(delta: float = FIG17["delta"], eps: float = FIG17["eps"],
         v0 = 2 * math.pi * float(delta)
     if periods is None:
         periods = default_settle_periods(delta) if settle else 200.0
+    kappa = impacting_kappa(kappa)  # κ = inf: the impacting model, as Params reads it
     _validate(delta, eps, beta, kappa, y0, v0, t0, periods, r)
     periods = float(periods)
     try:
