@@ -215,7 +215,8 @@ def test_cli_continue_doubled_branch_back_json(capsys, switched):
     js = json.loads(out)
     assert validate(js) == []
     (ev,) = js["events"]
-    assert ev["kind"] == "period-doubling" and ev["exact"].startswith("0.01256637354328229177594")
+    # at δ = 1e-3 as typed (the decimal), as the exact solve reads it
+    assert ev["kind"] == "period-doubling" and ev["exact"].startswith("0.0125663735432822915143539947")
     assert ev["orbit"]["type"] == "P(1,1,0)" and "joins P(1,1,0)" in js["end"]
     assert all(b["orbit"]["type"] == "P(2,2,0)" and b["eps"] > ev["eps"] for b in js["branch"])
 

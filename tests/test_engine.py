@@ -147,7 +147,7 @@ def test_p20_7_0_refined_from_the_settled_run(settled):
     assert orb.admissibility.margin > 1e-4  # a freeplay minimum ~5e-4 above −β
     with mpmath.workdps(40):
         det = mpmath.det(orb.shooting.monodromy(mpmath.mp, orb.x))
-        assert abs(det / mpmath.exp(-20 * mpmath.mpf(p.delta)) - 1) < mpmath.mpf(10) ** -28
+        assert abs(det / mpmath.exp(-20 * mpmath.mpf(repr(p.delta))) - 1) < mpmath.mpf(10) ** -28
     state = orb.strobe()
     assert abs(state[0] - float(tr.final[1])) < 1e-9 and abs(state[1] - float(tr.final[2])) < 1e-9
     fd = _fd_multipliers(p, state, orb.t0, m)
@@ -181,7 +181,7 @@ def test_restitution_orbit_against_simulation():
     assert orb.stable and math.isclose(events[0].v_out, 0.95 * events[0].v_in, rel_tol=1e-14)
     with mpmath.workdps(40):
         det = mpmath.det(orb.shooting.monodromy(mpmath.mp, orb.x))
-        assert abs(det / (mpmath.exp(-mpmath.mpf(p.delta)) * mpmath.mpf(0.95) ** 2) - 1) < mpmath.mpf(10) ** -28
+        assert abs(det / (mpmath.exp(-mpmath.mpf(repr(p.delta))) * mpmath.mpf("0.95") ** 2) - 1) < mpmath.mpf(10) ** -28
     y0, v0 = (float(z) for z in orb.strobe())
     tr = simulate(p.delta, p.eps, p.beta, None, y0=y0, v0=v0, t0=0.0, periods=1, r=0.95)
     assert abs(float(tr.final[1]) - y0) < 1e-14 * p.beta and abs(float(tr.final[2]) - v0) < 1e-14 * p.beta
