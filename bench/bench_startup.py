@@ -2,7 +2,8 @@
 ``gearrattle CMD --help`` in ≤ 0.1 s, against ``python -c pass`` measured in the same run.
 
 Each row is the best (minimum) wall time of REPEAT fresh interpreter processes, as
-hyperfine's ``--min`` reads it: the least disturbed run on a shared machine. The ratio
+hyperfine's ``--min`` reads it: the least disturbed run on a shared machine; bytecode is
+cached as in a user's shell (the test environment may set PYTHONDONTWRITEBYTECODE). The ratio
 is the command's time over the bare interpreter's; the absolute target is the issue's.
 
     .venv/bin/python -c "from bench.bench_startup import run; import json; print(json.dumps(run(), indent=1))"
@@ -13,6 +14,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -21,11 +23,22 @@ REPEAT = 15
 HELPS = ((), ("orbits",), ("simulate",), ("basins",), ("continue",), ("diagram",), ("design",), ("figure",))
 
 
-def _best(argv, repeat=REPEAT) -> float:
+def _env(cache: str) -> dict:
+    """The environment of a user's shell: bytecode cached (here in a folder of our own, so
+    the source tree is not written to), whatever PYTHONDONTWRITEBYTECODE the caller set —
+    without a cache every start-up would compile every module it imports."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env["PYTHONPYCACHEPREFIX"] = cache
+    return env
+
+
+def _best(argv, env, repeat=REPEAT) -> float:
+    """The least wall time of ``repeat`` runs, after one unmeasured run that fills the cache."""
+    subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env, check=True)
     best = float("inf")
     for _ in range(repeat):
         t = time.perf_counter()
-        subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
+        subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env, check=True)
         best = min(best, time.perf_counter() - t)
     return best
 
@@ -44,14 +57,16 @@ def _command() -> list[str]:
 
 
 def run() -> list[dict]:
-    base = _best([sys.executable, "-c", "pass"])
-    cmd = _command()
-    rows = []
-    for args in HELPS:
-        t = _best([*cmd, *args, "--help"])
-        name = "_".join(("startup_help",) + args)
-        rows.append(dict(name=f"{name}_time", value=t, unit="s", baseline=base, ratio=t / base,
-                         target=f"<= 0.1 s (baseline: python -c pass; {_load()})"))
+    with tempfile.TemporaryDirectory(prefix="gearrattle-pycache-") as cache:
+        env = _env(cache)
+        base = _best([sys.executable, "-c", "pass"], env)
+        cmd = _command()
+        rows = []
+        for args in HELPS:
+            t = _best([*cmd, *args, "--help"], env)
+            name = "_".join(("startup_help",) + args)
+            rows.append(dict(name=f"{name}_time", value=t, unit="s", baseline=base, ratio=t / base,
+                             target=f"<= 0.1 s (baseline: python -c pass; {_load()})"))
     return rows
 
 

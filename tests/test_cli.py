@@ -137,7 +137,7 @@ def test_no_command_claims_json_it_lacks():
     without = sorted(n for n, p in _commands().items()
                      if not any("--json" in a.option_strings for a in p._actions if isinstance(a, argparse.Action)))
     assert without == ["figure"]
-    assert "but\n`figure` takes --json" in text or "but `figure` takes --json" in text
+    assert "Every command but\n`figure` takes --json" in text
 
 
 def test_errata_lists_the_typos():
@@ -262,3 +262,22 @@ def test_reaching_r_1_is_a_normal_end(capsys):
     end = json.loads(capsys.readouterr().out)["end"]
     assert end.startswith("reached the end of r's range, r = 1") or end.startswith("target reached"), end
     assert "must be" not in end
+
+
+def test_a_command_parser_is_built_when_first_used():
+    """`gearrattle --help` builds no command's parser (argparse's per-option cost is most of
+    start-up); looking a command up builds it, with every option it declared."""
+    import argparse
+
+    from gearrattle.cli import build_parser
+    from gearrattle.cli_args import Parser, _Recorder
+    ap = build_parser()
+    sub = next(a for a in ap._actions if isinstance(a, argparse._SubParsersAction))
+    assert len(sub.choices) > 10 and all(isinstance(dict.__getitem__(sub.choices, k), _Recorder) for k in sub.choices)
+    assert "basins of attraction" in ap.format_help()  # the summaries without the parsers
+    assert all(isinstance(dict.__getitem__(sub.choices, k), _Recorder) for k in sub.choices)
+    a = ap.parse_args(["orbits", "--m-max", "2", "--json"])
+    assert a.m_max == 2 and a.json and a.func.__name__ == "cmd_orbits"
+    assert isinstance(dict.__getitem__(sub.choices, "orbits"), Parser)
+    assert isinstance(dict.__getitem__(sub.choices, "basins"), _Recorder)
+    assert list(sub.choices) == [k for k, _ in sub.choices.items()]  # order kept as they are built

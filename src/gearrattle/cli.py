@@ -4,8 +4,9 @@
 
 δ: damping, ε: eccentricity forcing, β: half the backlash, κ: mesh stiffness (omit
 --kappa for the impacting model, κ → ∞ with restitution 1). Every command but
-`figure` takes --json for scripts (one schema for all: docs/json.md). Defaults are the paper's Fig. 17
-parameters (δ = 5e-5, ε = 1e-4, β = 6e-4, κ = 1e8 where a stiffness is wanted).
+`figure` takes --json for scripts (one schema for all: docs/json.md). Defaults are
+the paper's Fig. 17 parameters (δ = 5e-5, ε = 1e-4, β = 6e-4, κ = 1e8 where a
+stiffness is wanted).
 All quantities are non-dimensional (eq. 13): t in forcing periods, y the relative
 rotation with walls at ±β, speeds dy/dt. `orbits` defaults to the impacting model,
 `simulate` to the PWL model (κ = 1e8). `gearrattle orbits --help` explains its output
@@ -504,7 +505,9 @@ def build_parser():
                  formatter_class=argparse.RawDescriptionHelpFormatter)
     from .cli_args import VersionAction
     ap.add_argument("--version", action=VersionAction, help="show the installed version and exit")
-    sub = ap.add_subparsers(dest="command", metavar="COMMAND")  # sub-parsers are _Parser too
+    # Sub-parsers are _Parser too, each built when its command is first looked up (cli_args).
+    from .cli_args import LazySubparsers
+    sub = LazySubparsers(ap.add_subparsers(dest="command", metavar="COMMAND"))
 
     p = sub.add_parser("silent", help="does the permanent-contact (silent) solution exist? eqs. (22)-(23)")
     model_options(p, need_beta=False)

@@ -36,6 +36,94 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
+# -- commands declared now, built when first used ----------------------------------------
+# argparse makes a help formatter for every add_argument (~0.2 ms each, ~220 of them), so
+# building every command's parser costs more than the rest of start-up. `gearrattle --help`
+# needs only the commands' names and one-line summaries, `gearrattle CMD …` only CMD's
+# parser: each command's options are recorded as declared and replayed onto its real
+# parser the first time argparse (or a test reading the parser) asks for it.
+
+class _Recorder:
+    """Stands in for a parser or an argument group while a command declares its options."""
+
+    def __init__(self):
+        self._calls = []
+
+    def _record(self, name, args, kwargs, child=None):
+        self._calls.append((name, args, kwargs, child))
+        return child
+
+    def add_argument(self, *args, **kwargs):
+        self._record("add_argument", args, kwargs)
+
+    def add_argument_group(self, *args, **kwargs):
+        return self._record("add_argument_group", args, kwargs, _Recorder())
+
+    def add_mutually_exclusive_group(self, *args, **kwargs):
+        return self._record("add_mutually_exclusive_group", args, kwargs, _Recorder())
+
+    def set_defaults(self, **kwargs):
+        self._record("set_defaults", (), kwargs)
+
+    def replay(self, target):
+        for name, args, kwargs, child in self._calls:
+            made = getattr(target, name)(*args, **kwargs)
+            if child is not None:
+                child.replay(made)
+
+
+class _LazyParsers(dict):
+    """The sub-parsers' map (argparse's ``choices``): name → parser, built on first access."""
+
+    def __init__(self, build):
+        super().__init__()
+        self._build = build  # name -> the built parser (it replaces its entry)
+
+    def __getitem__(self, name):
+        value = super().__getitem__(name)
+        return self._build(name) if isinstance(value, _Recorder) else value
+
+    def get(self, name, default=None):
+        return self[name] if name in self else default
+
+    def values(self):
+        return [self[k] for k in list(self)]
+
+    def items(self):
+        return [(k, self[k]) for k in list(self)]
+
+
+class LazySubparsers:
+    """What ``add_subparsers()`` returns, for the commands' ``add_parser(sub)``: each
+    ``sub.add_parser(name, help=…, …)`` registers the name and summary at once and returns
+    a recorder; the parser itself is made when the command is first looked up."""
+
+    def __init__(self, action):
+        self._action = action
+        self._pending = {}
+        action.choices = action._name_parser_map = _LazyParsers(self._make)
+
+    def add_parser(self, name, **kwargs):
+        if "help" in kwargs:  # the one-line summary of `gearrattle --help`, now
+            act = self._action
+            act._choices_actions.append(act._ChoicesPseudoAction(name, (), kwargs.pop("help")))
+        rec = _Recorder()
+        self._pending[name] = (kwargs, rec)
+        dict.__setitem__(self._action._name_parser_map, name, rec)
+        return rec
+
+    def _make(self, name):
+        kwargs, rec = self._pending.pop(name)
+        act = self._action
+        # What argparse's add_parser does (its summary was registered already), in place:
+        # the entry keeps its position, so iterating the commands meets each once, in order.
+        kwargs.setdefault("prog", f"{act._prog_prefix} {name}")
+        parser = act._parser_class(**kwargs)
+        dict.__setitem__(act._name_parser_map, name, parser)
+        rec.replay(parser)
+        return parser
+
+
 #: Upper bound of the model's parameters (δ, ε, β, κ and their scaled forms) on the command
 #: line: beyond it their squares and products overflow float64 (OverflowError, not an answer).
 HUGE = 1e100
