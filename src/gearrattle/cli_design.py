@@ -163,6 +163,14 @@ def _att_line(a, c, g):
     return line
 
 
+def _named(c):
+    """The census's attractors with those of one type named apart (cli_basins.names_apart):
+    (attractors relabelled, {label: what differs}, [one line per such group])."""
+    from .cli_basins import names_apart
+    labels, own, differs = names_apart([a["label"] for a in c.attractors], c.attractors)
+    return [{**a, "label": n} for a, n in zip(c.attractors, labels)], own, list(differs.values())
+
+
 def census_json(r) -> dict | None:
     """The census in the JSON vocabulary of docs/json.md (design)."""
     c = r.census
@@ -172,11 +180,12 @@ def census_json(r) -> dict | None:
     g = r.gearbox
     frac = {k: c.fraction(k) for k in ("silent", "rattle", "undecided")}
     atts = []
-    for a in c.attractors:
+    named, own, _ = _named(c)
+    for a in named:
         lo, hi = wilson(a["starts"], c.starts)
         out = {"label": a["label"], "type": a["type"], "starts": a["starts"], "fraction": a["starts"] / c.starts,
                "interval": [lo, hi], "stable": a.get("stable"), "orbit": a.get("orbit"),
-               "physical": a.get("physical")}
+               "physical": a.get("physical"), **({"differs": own[a["label"]]} if a["label"] in own else {})}
         if a.get("lyapunov") is not None:
             out["lyapunov"] = a["lyapunov"]
             out["lyapunov_se"] = a.get("lyapunov_se")
@@ -272,8 +281,11 @@ def run(a) -> int:
         print(f"Census ({c.starts} seeded starts at t = {c.t0:g}, y in [-β, β], "
               f"|y'| ≤ 4πδ + 2ε/π = {c.v_range[1]:.4g}; "
               f"{c.periods:g} periods = {g.seconds(c.periods):.4g} s per start; {c.executor}, {c.seconds:.3g} s):")
-        for att in c.attractors:
+        named, _, differs = _named(c)
+        for att in named:
             print(_att_line(att, c, g))
+        for line in differs:
+            print(f"  {line}")
         tr = c.transients()
         if tr:
             rf = sorted(c.rattled_for[i] for i in tr)
