@@ -197,6 +197,14 @@ def _dur(s):
     return d(s)
 
 
+def _named(c):
+    """The census's attractors with those of one type named apart (cli_basins.names_apart):
+    (attractors relabelled, {label: what differs}, [one line per such group])."""
+    from .cli_basins import names_apart
+    labels, own, differs = names_apart([a["label"] for a in c.attractors], c.attractors)
+    return [{**a, "label": n} for a, n in zip(c.attractors, labels)], own, list(differs.values())
+
+
 def census_json(r) -> dict | None:
     """The census in the JSON vocabulary of docs/json.md (design)."""
     c = r.census
@@ -206,11 +214,12 @@ def census_json(r) -> dict | None:
     g = r.gearbox
     frac = {k: c.fraction(k) for k in ("silent", "rattle", "undecided")}
     atts = []
-    for a in c.attractors:
+    named, own, _ = _named(c)
+    for a in named:
         lo, hi = wilson(a["starts"], max(c.run, 1))
         out = {"label": a["label"], "type": a["type"], "starts": a["starts"], "fraction": a["starts"] / max(c.run, 1),
                "interval": [lo, hi], "stable": a.get("stable"), "orbit": a.get("orbit"),
-               "physical": a.get("physical")}
+               "physical": a.get("physical"), **({"differs": own[a["label"]]} if a["label"] in own else {})}
         if a.get("lyapunov") is not None:
             out["lyapunov"] = a["lyapunov"]
             out["lyapunov_se"] = a.get("lyapunov_se")
@@ -337,8 +346,11 @@ def run(a) -> int:
                   f"{c.count('not run')} not run (fractions below are over the {c.run} that ran)")
         if c.resumed:
             print(f"  resumed from --store {c.store}: {c.resumed} of {c.chunks} chunk(s) read back, not recomputed")
-        for att in c.attractors:
+        named, _, differs = _named(c)
+        for att in named:
             print(_att_line(att, c, g))
+        for line in differs:
+            print(f"  {line}")
         tr = c.transients()
         if tr:
             rf = sorted(c.rattled_for[i] for i in tr)
