@@ -401,7 +401,7 @@ class _Refiner:
     """Exact orbits of the period-m candidates a chunk meets, and their neighbourhoods."""
 
     #: Halvings of the proven radius tried below 8× the sampled one (:meth:`_proven_radius`).
-    PROVE_STEPS = 8
+    PROVE_STEPS = 6
 
     def __init__(self, params: Params, r: float, scale):
         self.p, self.r, self.scale = params, r, scale
@@ -467,6 +467,7 @@ class _Refiner:
         S = np.diag(1 / self.scale)
         radii, frames = np.zeros(m), np.zeros((m, 2, 2))
         proven = np.zeros(m, dtype=bool)
+        unproven = False
         for k in range(m):
             tr = self._sim(ph + k, pts[k, 0], pts[k, 1], m)
             want = self._counts(tr)
@@ -487,9 +488,11 @@ class _Refiner:
             rho = max(rho, float(np.linalg.norm(L, 2)))  # = max|λ| up to rounding
             if not rho < 1:
                 continue
-            # The sampled radius first (one kernel call), then the proof, started near it.
+            # The sampled radius first (one kernel call), then the proof, started near it; once
+            # a point's proof fails, the orbit's other points keep their sampled radii (budget).
             r_sampled = self._sampled_radius(ph, k, pts, m, V, Vi, L, rho, want)
-            r_proven = self._proven_radius(orb, k, Vi, pts[k], m, r_sampled)
+            r_proven = None if unproven else self._proven_radius(orb, k, Vi, pts[k], m, r_sampled)
+            unproven = unproven or r_proven is None
             if r_proven is not None:
                 radii[k], proven[k] = r_proven, True
             else:

@@ -639,8 +639,19 @@ def census(p: Params, *, starts: int = STARTS, seed: int = 0, periods: int | Non
 
     complete = True
     try:
-        executor.run_tasks(_census_task, todo, on_result, workers=workers, scheduler=scheduler,
-                           progress=progress, desc="design: census", done=resumed)
+        # The first chunk runs first; its attractors (refined, with their capture balls) go
+        # to every other chunk (census_chunk's spec["attractors"]), which then captures
+        # starts near them instead of refining and proving them again: every chunk of the
+        # automotive gearbox refined the same three orbits (30 of 50 s). The same list for
+        # every other chunk, whatever the back end, so the labels still do not depend on it.
+        first = tasks[0][0]
+        if first not in got:
+            executor.run_tasks(_census_task, todo[:1], on_result, progress=progress, desc="design: census",
+                               done=resumed)
+        rest = dict(spec, attractors=got[first]["attractors"])
+        executor.run_tasks(_census_task, [(k, (rest, *a[1:])) for k, a in todo if k != first], on_result,
+                           workers=workers, scheduler=scheduler, progress=progress, desc="design: census",
+                           done=len(got))
     except _OutOfTime:
         complete = False
     keys = [k for k, _ in tasks if k in got]
