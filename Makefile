@@ -32,12 +32,13 @@ derive: $(STAMP)
 check-generated: $(STAMP)
 	$(BIN)/python -m derive --check generated
 
-## test: check-generated, then the test suite
+## test: check-generated, then the test suite on every core (the long runs are in bench)
 test: $(STAMP) check-generated
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n auto --dist loadfile -m "not long"
 
-## bench: speed targets, as ratios against baselines measured in the same run
+## bench: the long tests, then speed targets as ratios against baselines measured in the same run
 bench: $(STAMP)
+	$(BIN)/python -m pytest -n auto --dist loadfile -m long
 	$(BIN)/python -m bench
 
 ## run: the main job on the paper's Fig. 17 parameters

@@ -175,6 +175,7 @@ def test_store_of_another_sweep_is_refused(tmp_path, reference):
                rows_per_chunk=KW["rows_per_chunk"])
 
 
+@pytest.mark.long  # a long run: make bench runs it (pytest -m long), make test does not
 def test_processes_and_dask_give_identical_labels(tmp_path, reference):
     pytest.importorskip("distributed")
     pool = _run(tmp_path, "pool.zarr", workers=2)

@@ -90,6 +90,8 @@ def test_errata_lists_the_typos():
 
 def test_outside_the_regime_is_said():
     """κδ² = 2.5e-9 is far from the scaling κ ~ 1/δ² (eq. 25): the JSON says so."""
-    r = run("orbits", "--kappa", "1", "--json")
+    # One family, m = 1: the warning is the parameters' (the orbit solve far off the scaling
+    # costs a minute for m ≤ 3 and both families, and is not what this checks).
+    r = run("orbits", "--kappa", "1", "--m-max", "1", "--family", "P10", "--json")
     assert r.returncode == 0, r.stderr
     assert any("kappa·delta²" in w for w in json.loads(r.stdout)["warnings"])

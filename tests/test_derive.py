@@ -14,6 +14,7 @@ from derive.series import Ansatz, Series, expand, solve_orders
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.long  # a long run: make bench runs it (pytest -m long), make test does not
 def test_emitted_bytes_do_not_depend_on_the_hash_seed():
     """sympy set iteration follows PYTHONHASHSEED; the emitted code must not (sympy#19675)."""
     code = ("import hashlib; from derive import model, emit; b = model.build(); "

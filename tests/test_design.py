@@ -116,6 +116,7 @@ def test_quiet_gearbox_reports_silent_fractions_with_intervals():
     assert "no rattle" not in d["verdict"].lower()
 
 
+@pytest.mark.long  # a long run: make bench runs it (pytest -m long), make test does not
 def test_census_labels_do_not_depend_on_the_executor():
     # Fresh processes (the CLI): the chunks are the same whatever the back end, so are the labels.
     from gearrattle.design import start_box

@@ -130,6 +130,7 @@ def test_kill_and_resume(tmp_path, reference):
     assert json.dumps(again["branches"]) == json.dumps(reference["branches"])
 
 
+@pytest.mark.long  # a long run: make bench runs it (pytest -m long), make test does not
 def test_processes_and_segments_give_the_same_diagram(tmp_path, reference):
     pool = _pd(tmp_path, "pool.zarr", workers=2, chunk=2)
     assert json.dumps(pool["sweeps"]) == json.dumps(reference["sweeps"])

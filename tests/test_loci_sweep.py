@@ -31,6 +31,7 @@ def reference():
     return loci_mod.loci("P10", 1, 6e-4, exact=True, events=("fold", "graze", "pd"))
 
 
+@pytest.mark.long  # a long run: make bench runs it (pytest -m long), make test does not
 def test_workers_give_identical_csv_and_json(capsys):
     for fmt in ("--csv", "--json"):
         one = _out(capsys, fmt)
