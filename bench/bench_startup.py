@@ -12,6 +12,7 @@ is the command's time over the bare interpreter's; the absolute target is the is
 from __future__ import annotations
 
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -32,15 +33,18 @@ def _env(cache: str) -> dict:
     return env
 
 
-def _best(argv, env, repeat=REPEAT) -> float:
-    """The least wall time of ``repeat`` runs, after one unmeasured run that fills the cache."""
+def _best(argv, env, repeat=REPEAT) -> tuple[float, float]:
+    """The least wall time and the least CPU time (user + system, of the child) of ``repeat``
+    runs, after one unmeasured run that fills the cache. CPU time is what to read on a loaded
+    machine: wall time there includes waiting for a core."""
     subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env, check=True)
-    best = float("inf")
+    wall = cpu = float("inf")
     for _ in range(repeat):
-        t = time.perf_counter()
+        r0, t = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
         subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env, check=True)
-        best = min(best, time.perf_counter() - t)
-    return best
+        wall, r1 = min(wall, time.perf_counter() - t), resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = min(cpu, r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime)
+    return wall, cpu
 
 
 def _load():
@@ -59,14 +63,16 @@ def _command() -> list[str]:
 def run() -> list[dict]:
     with tempfile.TemporaryDirectory(prefix="gearrattle-pycache-") as cache:
         env = _env(cache)
-        base = _best([sys.executable, "-c", "pass"], env)
+        base, base_cpu = _best([sys.executable, "-c", "pass"], env)
         cmd = _command()
         rows = []
         for args in HELPS:
-            t = _best([*cmd, *args, "--help"], env)
+            t, c = _best([*cmd, *args, "--help"], env)
             name = "_".join(("startup_help",) + args)
             rows.append(dict(name=f"{name}_time", value=t, unit="s", baseline=base, ratio=t / base,
                              target=f"<= 0.1 s (baseline: python -c pass; {_load()})"))
+            rows.append(dict(name=f"{name}_cpu", value=c, unit="s", baseline=base_cpu, ratio=c / base_cpu,
+                             target="<= 0.1 s CPU (baseline: python -c pass, CPU time)"))
     return rows
 
 
