@@ -85,7 +85,7 @@ def test_help_teaches():
 # A reference to the code instead of to the model: a module file, a call, a dotted module name.
 _INTERNAL = re.compile(r"\b\w+\.py\b|\b\w+\(\)|\b(?:census|engine|simulation|kernel|certify|executor|store|"
                        r"diagram|continuation|loci|codim2|admissibility|orbits|families|params|schema|design|"
-                       r"attractor|locate|cli\w*)\.[a-z_]\w*")
+                       r"attractor|locate|mpmath|numpy|flint|cli\w*)\.[a-z_]\w*")
 
 
 def _options():

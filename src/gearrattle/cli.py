@@ -588,7 +588,7 @@ def build_parser():
     p.set_defaults(func=cmd_loci)
 
     p = sub.add_parser("check", help="expansion errors against exact roots, with fitted orders in δ",
-                       description=textwrap.fill("Solves the exact gluing equations with mpmath.findroot at --digits digits for "
+                       description=textwrap.fill("Solves the exact gluing equations (Newton's method, mpmath) at --digits digits for "
                        "each δ of --deltas, with ε = eps1·δ, β = beta1·δ (and κ = kappa1/δ² for the PWL model), "
                        "eqs. (26)-(28), and prints the error of every unknown's expansion truncated after δⁿ with "
                        "the fitted log-log slope: the order the truncation actually achieves (n + 1, or more where "
