@@ -44,7 +44,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--backend", choices=("kernel", "python"), default=None,
                    help="simulation back end of the census: the compiled event kernel, many periods per call "
                         "(default when numba is installed), or the same kernel interpreted (python)")
-    p.add_argument("--plot", metavar="FILE", default=None, help="write the basin map (one colour per attractor; default: no plot)")
+    p.add_argument("--plot", metavar="FILE", default=None,
+                   help="write the basin map (one colour per attractor; default: no plot)")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout (docs/json.md)")
     p.set_defaults(func=run)
     return p
@@ -52,8 +53,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def model_args(p):
     from .cli_args import HUGE, number
-    from .params import FIG17
-    from .params import T0_MAX, T0_WHY
+    from .params import FIG17, T0_MAX, T0_WHY
     p.add_argument("--delta", type=number("--delta", hi=HUGE), required=True, help="damping δ > 0")
     p.add_argument("--eps", type=number("--eps", hi=HUGE), required=True, help="forcing ε > 0")
     p.add_argument("--beta", type=number("--beta", hi=HUGE), default=FIG17["beta"],
