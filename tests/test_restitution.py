@@ -160,3 +160,15 @@ def test_locate_certificate_contains_the_printed_exact_value():
     assert flint.arb(mid, rad).contains(flint.arb(out["exact"]))
     text = run("locate", "--m", "2", "--event", "fold", "--delta", "5e-5", "--beta", "6e-4", "--certify").stdout
     assert "the ball contains the printed exact value" in text and "OUTSIDE" not in text
+
+
+def test_orbits_text_at_r_lists_every_absent_type_with_its_reason():
+    res = run("orbits", "--r", "0.95", "--m-max", "2", "--family", "P10")
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.splitlines()
+    head = next(i for i, ln in enumerate(lines) if "not found at r = 0.95" in ln)
+    assert lines[head].startswith("2 orbit type(s)")
+    body = lines[head + 1:]
+    assert len(body) == 2 and all(ln.split()[0] == "P(2,1,0)" and "it would need ε > 0.000101293" in ln
+                                  for ln in body)
+    assert (GOLDEN / "orbits_fig17.txt").read_text().count("refused: not orbits of their type") == 1

@@ -173,12 +173,14 @@ def cmd_orbits(a):
 def _print_refused(refused, r=1.0):
     """The roots the exact itinerary check refused: the conditions are only necessary (5.2);
     at r ≠ 1, every type tried that is not an orbit at r, with the reason found at r."""
-    if refused and r != 1:
+    if not refused:
+        return
+    if r != 1:
         print(f"{len(refused)} orbit type(s) tried not found at r = {r:g}, each with the reason found at r")
-    elif refused:
+    else:
         print(f"{len(refused)} root(s) of the gluing equations refused: not orbits of their type")
-        for r in refused:
-            print(f"  {r['type']:10s} {r['phase'] + '-phase':10s} {r['message']}")
+    for x in refused:
+        print(f"  {x['type']:10s} {x['phase'] + '-phase':10s} {x['message']}")
 
 
 def cmd_locate(a):
