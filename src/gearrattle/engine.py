@@ -409,8 +409,12 @@ def _root(sh: Shooting, x0: list, digits: int) -> list:
         res = max(abs(v) for v in f)
         full = False
         steps = 0
-        while not res <= target:
+        # Polished to two digits beyond ``digits`` (as findroot's step tolerance did), accepted
+        # at ``digits``.
+        while not res <= target / 100:
             if steps >= _POLISH_STEPS:
+                if res <= target:
+                    break
                 raise NoOrbit(f"no root of the gluing equations near the seed (the float64 root did not polish to "
                               f"{digits} digits in {steps} steps: relative residual {mpmath.nstr(res / scale, 3)})",
                               "no root")
