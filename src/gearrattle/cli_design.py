@@ -51,8 +51,9 @@ frequency is contact entries per second. Chunks of --chunk starts go through one
 in-process (default), --workers N local processes, or Dask (--scheduler tcp://HOST:PORT or
 'local'); the labels do not depend on which.
 
-example (the tiny-backlash gearbox of issue 9; `make bench` times it, --periods 200 for a
-first look):
+example (the tiny-backlash gearbox of issue 9; with --periods 400 it is the `make bench`
+row "design census, tiny backlash"; without, up to 20/δ = 6e4 revolutions per start, and
+the estimate printed first says how long that may take):
   gearrattle design --inertia 0.01 --damping 1e-4 --mesh-stiffness 1e8 \\
       --pitch-radius-mm 50 --rpm 1800 --ecc-x-um 5 --ecc-y-um 5 --ecc-phase-deg 57.2958 \\
       --backlash-mm 1e-5 --paper-forcing"""
