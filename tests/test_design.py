@@ -363,7 +363,7 @@ def test_estimate_store_resume_and_max_minutes(tmp_path):
     st = str(tmp_path / "d.zarr")
     a = run(*args, "--store", st)
     assert a.returncode == 0, a.stderr
-    assert "design: estimate: at most" in a.stderr and "events/s" in a.stderr
+    assert "design: estimate: " in a.stderr and "of kernel time" in a.stderr and "events/s" in a.stderr
     da = json.loads(a.stdout)
     assert schema.validate(da) == [] and da["census"]["complete"] and da["census"]["resumed_chunks"] == 0
     assert da["census"]["estimate"]["events_per_s"] > 0 and da["census"]["run"] == 32

@@ -187,9 +187,10 @@ def _estimate_line(est) -> str:
     if not math.isfinite(rate):
         return (f"design: estimate: the pilot ({est['starts']} starts × {est['periods']} periods) saw no contact "
                 "event; the census will be quick")
-    return (f"design: estimate: at most {_dur(est['upper_s'])} of simulation (pilot: {est['starts']} starts × "
-            f"{est['periods']} periods, {est['events_per_period']:.4g} events per start and period at "
-            f"{rate:.3g} events/s; every start for its whole budget; starts end earlier at their verdict)")
+    return (f"design: estimate: {_dur(est['upper_s'])} of kernel time if every start ran its whole budget at "
+            f"the pilot's rate (pilot: {est['starts']} starts × {est['periods']} periods, "
+            f"{est['events_per_period']:.4g} events per start and period at {rate:.3g} events/s); starts end "
+            "earlier at their verdict, the census's checks, refinements and proofs come on top")
 
 
 def _dur(s):
