@@ -51,8 +51,9 @@ frequency is contact entries per second. Chunks of --chunk starts go through one
 in-process (default), --workers N local processes, or Dask (--scheduler tcp://HOST:PORT or
 'local'); the labels do not depend on which.
 
-example (the tiny-backlash gearbox of issue 9; `make bench` times it, --periods 200 for a
-first look):
+example (the tiny-backlash gearbox of issue 9; with --periods 400 it is the `make bench`
+row "design census, tiny backlash"; without, up to 20/δ = 6e4 revolutions per start, and
+the estimate printed first says how long that may take):
   gearrattle design --inertia 0.01 --damping 1e-4 --mesh-stiffness 1e8 \\
       --pitch-radius-mm 50 --rpm 1800 --ecc-x-um 5 --ecc-y-um 5 --ecc-phase-deg 57.2958 \\
       --backlash-mm 1e-5 --paper-forcing"""
@@ -187,9 +188,10 @@ def _estimate_line(est) -> str:
     if not math.isfinite(rate):
         return (f"design: estimate: the pilot ({est['starts']} starts × {est['periods']} periods) saw no contact "
                 "event; the census will be quick")
-    return (f"design: estimate: at most {_dur(est['upper_s'])} of simulation (pilot: {est['starts']} starts × "
-            f"{est['periods']} periods, {est['events_per_period']:.4g} events per start and period at "
-            f"{rate:.3g} events/s; every start for its whole budget; starts end earlier at their verdict)")
+    return (f"design: estimate: {_dur(est['upper_s'])} of kernel time if every start ran its whole budget at "
+            f"the pilot's rate (pilot: {est['starts']} starts × {est['periods']} periods, "
+            f"{est['events_per_period']:.4g} events per start and period at {rate:.3g} events/s); starts end "
+            "earlier at their verdict, the census's checks, refinements and proofs come on top")
 
 
 def _dur(s):
