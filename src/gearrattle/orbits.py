@@ -370,6 +370,10 @@ def _by_restitution(fam, m, phase, params, seed, digits, r):
                              f"fails: {exc}", "no orbit at r") from None
     v, eo = br.points[-1]
     if not br.end.startswith("reached the target"):
+        folds = [float(q) for kind, q, _ in br.events if kind == "fold"]
+        if folds:  # the branch turns back in r: below the fold it has no orbit of this type
+            raise engine.NoOrbit(f"continued in r from 1, the orbit meets a fold in r at r = {folds[-1]:.12g} (its "
+                                 f"branch turns back there): none on it at r = {r:g}", "continuation ended", None)
         raise engine.NoOrbit(f"continued in r from 1, the orbit ends at r = {float(v):.6g}, before r = {r:g}: "
                              f"{br.end}", "continuation ended", None)
     return from_engine(fam, eo, fam.events(ex1)), eo, f"continued in r from 1 ({len(br.points)} points)"
