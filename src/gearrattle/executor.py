@@ -24,8 +24,8 @@ that even a SIGKILL of this process leaves none behind; SIGINT is blocked while 
 are started, so that none sees it before its initializer runs. When the sweep stops
 for any reason (an interrupt, an error in ``on_result``) the workers are terminated
 and joined (what was queued is dropped with them) before the exception goes on; on a normal
-end the pool is shut down and joined. A ``LocalCluster`` is started with SIGINT ignored
-(:func:`sigint_ignored`) and closed, its workers with it, in a ``finally``.
+end the pool is shut down and joined. A ``LocalCluster`` is started with its workers' SIGINT blocked
+(:func:`cluster_start_guard`) and closed, its workers with it, in a ``finally``.
 """
 
 from __future__ import annotations
@@ -79,10 +79,48 @@ def local_cluster(workers, processes=True):
     except ImportError:
         raise GearRattleError(NEED_CLUSTER) from None
     n = max(int(workers), 1) if processes else 1
-    with sigint_ignored():  # the worker processes inherit SIG_IGN (see sigint_ignored)
+    deferred = []
+    with cluster_start_guard(deferred):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=None,
                                preload=[__name__])  # dask_setup below, in each worker
+    if deferred:  # a signal came during the start: close what started, then act on it
+        close_cluster(cluster)
+        signal.raise_signal(deferred[0])
     return cluster, cluster.scheduler_address
+
+
+@contextmanager
+def cluster_start_guard(deferred: list):
+    """While a LocalCluster starts. SIGINT and SIGTERM are deferred into ``deferred``: a
+    cluster interrupted half-way cannot be closed (distributed then fails at exit with a
+    traceback), so the caller closes the started one and raises the signal. And every
+    process spawned meanwhile starts with SIGINT blocked, for good: the nannies spawn
+    the workers from threads of their own, which no signal mask of this thread reaches,
+    so the block is put round the fork itself (multiprocessing.util.spawnv_passfds, the
+    one call every spawned process goes through); a Ctrl-C reaching the whole process
+    group is then reported by this process alone, not by one traceback per worker."""
+    import threading
+    from multiprocessing import util
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    spawn = util.spawnv_passfds
+
+    def spawn_sigint_blocked(*args, **kwargs):
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            return spawn(*args, **kwargs)
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+    old = {sig: signal.signal(sig, lambda signum, frame: deferred.append(signum))
+           for sig in (signal.SIGINT, signal.SIGTERM)}
+    util.spawnv_passfds = spawn_sigint_blocked
+    try:
+        yield
+    finally:
+        util.spawnv_passfds = spawn
+        for sig, h in old.items():
+            signal.signal(sig, h if h is not None else signal.SIG_DFL)
 
 
 def dask_setup(worker):
@@ -92,25 +130,6 @@ def dask_setup(worker):
     cli.main."""
     import logging
     logging.getLogger("distributed.worker.state_machine").setLevel(logging.ERROR)
-
-
-@contextmanager
-def sigint_ignored():
-    """SIGINT ignored (SIG_IGN, which survives exec) while a LocalCluster starts: its
-    nannies spawn the worker processes from threads of their own, which a signal mask
-    of this thread does not reach, and a worker that inherits SIG_IGN installs no
-    KeyboardInterrupt handler (Python) nor asyncio's, so that a Ctrl-C reaching the
-    whole process group is reported by this process alone, not by one traceback per
-    worker. A Ctrl-C during those seconds of start-up is lost (the next one counts)."""
-    import threading
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, old if old is not None else signal.SIG_DFL)
 
 
 def close_cluster(cluster):
@@ -123,7 +142,7 @@ def close_cluster(cluster):
     for lg in quiet:
         lg.setLevel(logging.CRITICAL)
     try:
-        cluster.close(timeout=10)
+        cluster.close(timeout=30)
     except Exception:  # noqa: BLE001  (a half-started cluster: what is left dies with us)
         pass
     finally:
