@@ -10,8 +10,10 @@ export MPLBACKEND := Agg
 
 all: test
 
-# Two set-ups: running needs the runtime's own dependencies only (numpy, mpmath, …);
-# deriving, testing and benchmarking add sympy, pytest, hypothesis and scipy.
+# Two set-ups: running needs the runtime's own dependencies only (numpy, mpmath, numba,
+# xarray, zarr, python-flint, tqdm: every command on one machine; `pip install -e
+# '.[cluster]'` adds dask.distributed for --scheduler); deriving, testing and
+# benchmarking add sympy, pytest (+ xdist), hypothesis, psutil, dask and scipy.
 RUNSTAMP := $(VENV)/.installed-run
 
 $(RUNSTAMP): pyproject.toml
