@@ -73,7 +73,8 @@ def test_period_doubling_of_p110_out(reference):
     p1 = br["P(1,1,0)"]
     pds = [e for e in p1["events"] if e["kind"] == "period-doubling"]
     assert len(pds) == 1 and pds[0]["value"] == pytest.approx(PD_EPS, rel=1e-13)
-    assert pds[0]["exact"].startswith("0.0125663735432822917")  # 20 digits; the 30-digit value ends …291775944
+    # 20 digits at δ = 1e-3 as typed (the decimal); the 30-digit value ends …2915143539947
+    assert pds[0]["exact"].startswith("0.012566373543282291514")
     for q in p1["points"]:
         if abs(q["value"] - PD_EPS) > 1e-9:
             assert q["stable"] == (q["value"] < PD_EPS), q["value"]
@@ -103,7 +104,7 @@ def test_hysteresis_at_the_fold_of_p111_in(tmp_path):
     b = next(b for b in res["branches"] if b["type"] == "P(1,1,1)")
     folds = [e for e in b["events"] if e["kind"] == "fold"]
     assert [e["value"] for e in folds] == [pytest.approx(FOLD_EPS, rel=1e-12)]
-    assert folds[0]["exact"].startswith("6.2961045891958491836")  # locate at 30 digits: …4918360110
+    assert folds[0]["exact"].startswith("6.2961045891958489215")  # locate at 30 digits (δ, β as typed): …489214731
     assert {q["stable"] for q in b["points"]} == {True, False}  # round the fold: its unstable side too
 
 
