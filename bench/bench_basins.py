@@ -10,7 +10,9 @@ interpreted back end (``backend="python"``: the same kernel code without numba) 
 both time simulation and verdicts only), scaled by the number of starts.
 
 ``python -m bench.bench_basins --refine`` prints the grid-refinement table instead
-(101², 201², 401²: fractions with 95 % Wilson intervals and the time of each).
+(101², 201², 401²: fractions with 95 % Wilson intervals and the time of each);
+``--chatter`` only the issue-16 rows (:func:`run_chatter`: the 81² map at r = 1 where
+starts chatter onto +β, against the same census with the chatter proof off).
 """
 
 from __future__ import annotations
@@ -71,8 +73,65 @@ def run() -> list[dict]:
             rows.append(dict(name=f"  … {workers} worker(s): attractors {len(res['names'])}, undecided "
                                   f"{res['undecided']}", value=float(len(res["names"])), unit="", baseline=None,
                              ratio=None, target="≥ 3 attractors, few undecided"))
+    rows += run_chatter()
     rows.append(dict(name="  load average (1 min) after the bench", value=os.getloadavg()[0], unit="",
                      baseline=None, ratio=None, target="(informational)"))
+    return rows
+
+
+#: Issue 16: the paper's own model (impacting, r = 1) where ε < 4πδ, so that many starts
+#: chatter onto +β (elastic impacts: they never stick).
+P16 = dict(delta=2e-3, eps=4e-3, beta=1e-2, kappa=None)
+BOX16 = ((-1e-2, 1e-2), (-16 * 3.141592653589793 * 2e-3, 16 * 3.141592653589793 * 2e-3))
+
+
+def run_chatter(n=81, sub=9) -> list[dict]:
+    """Issue 16: the 81 × 81 map at δ = 2e-3, ε = 4e-3, β = 1e-2, r = 1 with --workers 2
+    (≤ 10 s on 2 cores, 0 chaotic, ≤ 1 % undecided). Baseline, measured in the same run:
+    the same census with the chatter proof off (``chatter=False``: every impact stepped,
+    as before issue 16) on a sub × sub subgrid of the map, given the map's seed
+    attractors, scaled by the number of starts; the ratio compares it with the same
+    subgrid with the proof on (so both time simulation and verdicts only)."""
+    import json
+
+    import numpy as np
+
+    from gearrattle.census import HOW, basins, census_chunk, default_budget, grid_starts
+    from gearrattle.params import Params
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        st = os.path.join(tmp, "b16.zarr")
+        t = time.perf_counter()
+        res = basins(Params(**P16), (n, n), *BOX16, r=1.0, store=st, workers=2)
+        t_map = time.perf_counter() - t
+        with open(os.path.join(res["store"], ".gearrattle", "side-seed-attractors.json")) as fh:
+            seeds = json.load(fh)
+    N = n * n
+    frac = {k: c / N for k, c in zip(res["names"], res["counts"])}
+    how = res["how"].ravel()
+    names = {c: k for k, c in HOW.items()}
+    decided = {names[c]: int(np.sum(how == c)) for c in np.unique(how)}
+    _, _, Y, V = grid_starts(n, n, *BOX16)
+    idx = np.linspace(0, n - 1, sub).round().astype(int)
+    sel = (idx[:, None] * n + idx[None, :]).ravel()
+    spec = dict(**P16, r=1.0, t0=0.0, periods=default_budget(P16["delta"]), m_max=24, rtol=1e-7, attractors=seeds)
+    per = {}
+    for proof in (True, False):
+        t = time.perf_counter()
+        census_chunk({**spec, "chatter": proof}, Y[sel], V[sel])
+        per[proof] = (time.perf_counter() - t) / sel.size
+    rows.append(dict(name=f"basins {n}² δ=2e-3 ε=4e-3 r=1 --workers 2 (s)", value=t_map, unit="s",
+                     baseline=per[False] * N, ratio=per[False] * N / t_map,
+                     target="≤ 10 s on 2 cores (issue 16); baseline: chatter stepped (proof off), "
+                            f"{sub}² subgrid scaled"))
+    rows.append(dict(name=f"  … {sub}² subgrid: proof off / proof on (s per start)", value=per[True], unit="s",
+                     baseline=per[False], ratio=per[False] / per[True], target="chatter proven, not stepped"))
+    rows.append(dict(name=f"  … chaotic {frac.get('chaotic', 0.0):.4f}, undecided {res['undecided'] / N:.4f}",
+                     value=res["undecided"] / N, unit="", baseline=None, ratio=None,
+                     target="0 chaotic, undecided ≤ 1 %"))
+    rows.append(dict(name="  … decided_by " + ", ".join(f"{k} {v}" for k, v in decided.items()),
+                     value=float(decided.get("chatter, proven", 0)), unit="", baseline=None, ratio=None,
+                     target="(informational)"))
     return rows
 
 
@@ -103,6 +162,10 @@ def main(argv) -> int:
                 f, lo, hi = r["fractions"].get(lab, (0.0, 0.0, 0.0))
                 cells.append(f"{f:.4f} [{lo:.4f}, {hi:.4f}]".rjust(28))
             print(f"{r['grid']:>5d}² " + " ".join(cells) + f" {r['undecided']:>9d} {r['seconds']:>7.1f}s")
+        return 0
+    if "--chatter" in argv:
+        for r in run_chatter():
+            print(r)
         return 0
     for r in run():
         print(r)

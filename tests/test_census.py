@@ -232,16 +232,17 @@ def test_slow_transients_with_elastic_impacts_are_decided():
     Starts of the 12 × 12 grid that were undecided after the default 2000 periods: three
     converge on P(1,2,0) at its multipliers' rate but outside its tiny contraction ball
     (labelled "converging" at the end of the budget), and starts chattering down onto +β
-    (r = 1: they never stick) are "chatter", silent. Checked by running on: the first
-    reach the orbit to 1e-9, the others keep bouncing on +β only, lower and lower."""
-    from gearrattle.census import BACKENDS, HOW, Attractor, _distance
+    (r = 1: they never stick) are silent by the chatter proof ("chatter, proven",
+    kernel.chatter_constant). Checked by running on: the first reach the orbit to 1e-9,
+    the others keep bouncing on +β only, lower and lower."""
+    from gearrattle.census import HOW, Attractor, _distance
     from gearrattle.kernel import run_kernel
     _, _, Y, V = grid_starts(12, 12, (-0.12, 0.12), (-0.25, 0.25))
     sel = np.array([0, 11, 14, 3, 113, 137])
     spec = dict(delta=P.delta, eps=P.eps, beta=P.beta, kappa=None, r=1.0, t0=0.0, periods=2000, m_max=12)
     out = census_chunk(spec, Y[sel], V[sel])
     types = [a["type"] for a in out["attractors"]]
-    np.testing.assert_array_equal(out["how"], [HOW["converging"]] * 3 + [HOW["chatter"]] * 3)
+    np.testing.assert_array_equal(out["how"], [HOW["converging"]] * 3 + [HOW["chatter, proven"]] * 3)
     assert [types[j] for j in out["code"]] == ["P(1,2,0)"] * 3 + ["silent"] * 3
     scale = np.array([P.beta, 2 * math.pi * P.beta])
     for i in range(sel.size):
@@ -250,9 +251,51 @@ def test_slow_transients_with_elastic_impacts_are_decided():
             res = run_kernel(P.delta, P.eps, P.beta, None, y0=[y], v0=[v], t0=t, periods=3000, r=1.0)
             a = Attractor.from_dict(out["attractors"][out["code"][i]])
             assert _distance(a, res.final[:, 1:], scale)[0] < 1e-9
-        else:  # 200 periods on (the kernel back end: events per period and their largest speed)
-            S, C, status, Q = BACKENDS["kernel"](P, 1.0, np.array([y]), np.array([v]), t, 200)
-            assert status[0] == 0 and np.all(C[0, :, 1] == 0) and np.all(C[0, :, 0] == C[0, :, 2])  # +β only
-            assert np.all(C[0, :, 0] > 0) and np.all(P.beta - S[0, :, 0] < 1e-4 * P.beta)
-            u = Q["speed_max"][0]
-            assert u[-50:].max() < u[:50].max() < out["speed_max"][i]
+        else:  # proven at an impact on +β: (β, −w) at t; 400 periods on without the proof
+            assert y == P.beta and v < 0 and t < 2000
+            res = run_kernel(P.delta, P.eps, P.beta, None, y0=[y], v0=[v], t0=t, periods=400, r=1.0,
+                             events=400_000, max_events=10**7)
+            n = res.n_events_total[0]
+            assert res.status[0] == 0 and 0 < n <= 400_000 and res.counts[0, 1] == 0  # +β only
+            u = np.abs(res.event_velocity[0, :n])
+            assert u[-n // 4:].max() < u[:n // 4].max() <= 1.3 * abs(v)
+
+
+def test_elastic_chatter_is_proven_silent_not_chaotic():
+    """Issue 16: δ = 2e-3, ε = 4e-3, β = 1e-2, r = 1. This start of the 9 × 9 grid chatters
+    onto +β for thousands of periods (its bounces die out like e^(−δt/3)); it used to be
+    labelled chaotic (finite-time λ ≈ 4e-3 ± 1e-3 per period at 3000 periods). Now the
+    chatter proof labels it silent, "chatter, proven", at an impact on +β."""
+    from gearrattle.census import HOW
+    from gearrattle.kernel import chatter_constant
+    d, e, b = 2e-3, 4e-3, 1e-2
+    _, _, Y, V = grid_starts(9, 9, (-b, b), (-16 * math.pi * d, 16 * math.pi * d))
+    i = 1 * 9 + 4
+    spec = dict(delta=d, eps=e, beta=b, kappa=None, r=1.0, t0=0.0, periods=10_000, m_max=24)
+    out = census_chunk(spec, Y[i:i + 1], V[i:i + 1])
+    a = out["attractors"][out["code"][0]]
+    assert a["type"] == "silent" and out["how"][0] == HOW["chatter, proven"]
+    # Proven at an impact on +β: the state is (β, −w) with w² ≤ C·F(t)^(2/3).
+    t = out["periods"][0]
+    y, v = out["final"][0]
+    F = 4 * math.pi * d + e * math.cos(2 * math.pi * t)
+    assert y == b and 0 < v * v <= chatter_constant(d, e, b) * F ** (2 / 3)
+    assert 3000 < t < 10_000
+
+
+def test_chatter_proof_refuses_when_the_drive_can_pull_off_the_wall():
+    """ε ≥ 4πδ: the drive pulls away from +β at some phase, so no chatter is proven
+    (the constant is 0 and the kernel never stops a run as "chatter, proven"); r < 1 with
+    such a drive still sticks and releases as before."""
+    from gearrattle.kernel import _ST_CHATTER, chatter_constant, run_kernel
+    d, b = 2e-3, 1e-2
+    assert chatter_constant(d, 4 * math.pi * d, b) == 0.0
+    assert chatter_constant(d, 1.01 * 4 * math.pi * d, b) == 0.0
+    assert chatter_constant(d, 0.99 * 4 * math.pi * d, b) > 0.0
+    e = 1.2 * 4 * math.pi * d
+    res = run_kernel(d, e, b, None, y0=[b] * 3, v0=[-1e-6, -1e-4, -1e-3], t0=0.0, periods=300, r=1.0,
+                     chatter=True)
+    assert not np.any(res.status == _ST_CHATTER)
+    res = run_kernel(d, e, b, None, y0=[b] * 3, v0=[-1e-6, -1e-4, -1e-3], t0=0.0, periods=300, r=0.8,
+                     chatter=True)
+    assert not np.any(res.status == _ST_CHATTER) and np.all(res.counts[:, 8] > 0)  # releases from +β

@@ -319,3 +319,30 @@ def test_release_from_sticking_stays_between_the_walls():
     assert res.counts[:, 8:].sum() > 100  # releases
     assert (res.status == 0).all()
     assert np.abs(res.final[:, 1]).max() <= B and np.nanmax(np.abs(res.strobe[:, :, 0])) <= B
+
+
+def test_chatter_proof_claim_holds_when_run_on():
+    """kernel.chatter_constant at δ = 2e-3, ε = 4e-3, β = 1e-2 (issue 16): from an impact on
+    +β at the worst phase (F minimal) with the largest speed the proof accepts, the run
+    stepped on for 1500 periods without the proof stays within C·F_max^(2/3)/F_min (≥ the
+    proof's E*/F_min) of +β, never reaches −β, and its impact speeds fall; with the proof
+    the kernel stops it at its first impact, "chatter, proven", in every flavour."""
+    from gearrattle.kernel import STATUS, chatter_constant
+    d, e, b = 2e-3, 4e-3, 1e-2
+    C = chatter_constant(d, e, b)
+    gmin, gmax = 4 * math.pi * d - e, 4 * math.pi * d + e
+    assert C > 0
+    w = 0.999 * math.sqrt(C * gmin ** (2 / 3))
+    res = run_kernel(d, e, b, None, y0=[b], v0=[-w], t0=0.5, periods=1500, r=1.0, strobe=1500,
+                     events=300_000, max_events=10**7)
+    n = int(res.n_events_total[0])
+    assert res.status[0] == 0 and 1000 < n <= 300_000 and res.counts[0, 1] == 0  # +β only
+    assert np.all(b - res.strobe[0, :, 0] <= C * gmax ** (2 / 3) / gmin)
+    u = np.abs(res.event_velocity[0, :n])
+    assert u[-n // 4:].max() < 0.9 * u[:n // 4].max() and u.max() < 1.2 * w
+    outs = [run_kernel(d, e, b, None, y0=[b], v0=[-w], t0=0.5, periods=10, r=r, chatter=True, flavour=fl)
+            for fl in ("compiled", "python") for r in (1.0, 0.8)]
+    for o in outs:
+        assert STATUS[int(o.status[0])].startswith("chatter, proven") and o.counts[0, 0] == 1
+        assert float(o.final[0, 1]) == b and 0.5 < float(o.final[0, 0]) < 0.6
+    assert outs[0].final[0].tolist() == pytest.approx(outs[2].final[0].tolist(), rel=1e-12)

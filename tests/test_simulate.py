@@ -217,9 +217,10 @@ def test_classifier_on_a_periodic_record():
     assert tr2.classification.m == 2  # the closest candidate is still named
 
 
-def test_classifier_other_needs_a_long_run_that_has_stopped_converging():
-    """A quasi-periodic strobe (irrational rotation) over 3.5 damping times is "other";
-    the same tail over a short run is "transient"; a stopped run is "undecided"."""
+def test_classifier_undecided_needs_a_long_run_that_has_stopped_converging():
+    """A quasi-periodic strobe (irrational rotation) over 3.5 damping times is "undecided"
+    (not "chaotic": no Lyapunov interval above 0 is proven, and the reason gives λ); the
+    same tail over a short run is "transient"; a stopped run is "undecided"."""
     T = 2 / D
     n = int(3.5 * T)
     k = np.arange(n + 1, dtype=float)
@@ -231,7 +232,8 @@ def test_classifier_other_needs_a_long_run_that_has_stopped_converging():
                     legs=legs, status="ok", permanent_contact=False)
     tr._strobe = strobe
     c = tr.classification
-    assert c.label == "other", c.reason
+    assert c.label == "undecided", c.reason
+    assert "Lyapunov exponent" in c.reason and "not proven chaotic" in c.reason
     assert c.rate is not None and abs(c.rate) * T < 0.5  # measured, and not shrinking
     short = Trajectory(params=params, final=(float(n), strobe[-1, 1], strobe[-1, 2]), events=[],
                        legs=[(n - 500.0, FREEPLAY, 0.0, 0.0, 0, 0.0)], status="ok",

@@ -1,5 +1,7 @@
 """What a simulated run settles on: "silent", "P(m,n+,n-)" (Sec. 5.1), "transient",
-"other" or "undecided".
+"chaotic" (proven only as far as a Lyapunov interval goes: λ − 3 s.e. > 0 after a
+transient test) or "undecided" (with the reason) — one vocabulary with the census
+(census.py) and the bifurcation diagram (diagram.py).
 
 :func:`diagnose` judges the stroboscopic samples of a run's tail (taken at integer t,
 eq. 14's forcing phase 0) against the damping time 2/δ over which transients die out;
@@ -22,7 +24,7 @@ if TYPE_CHECKING:
 
 __all__ = ["Classification", "classify", "diagnose", "strobe_residuals", "CLASS_LABELS", "SETTLE_DAMPING_TIMES"]
 
-#: Damping times 2/δ a run must span before a non-periodic tail may be called "other":
+#: Damping times 2/δ a run must span before a non-periodic tail is judged (chaotic or undecided):
 #: transients decay like e^{−δt/2} (the Floquet multipliers of the rattling orbits have
 #: modulus e^{−δm/2} per m periods, eqs. 73-75), so a shorter run cannot tell a slowly
 #: converging transient from an attractor that is not periodic.
@@ -32,7 +34,7 @@ SETTLE_DAMPING_TIMES = 3.0
 _SHRINK = 2.0
 #: Best residuals at least this large name no candidate orbit (a transient far off).
 _VAGUE = 0.1
-CLASS_LABELS = ("silent", "P(m,n+,n-)", "transient", "other", "undecided")
+CLASS_LABELS = ("silent", "P(m,n+,n-)", "transient", "chaotic", "undecided")
 
 
 @dataclass
@@ -40,8 +42,10 @@ class Classification:
     """Verdict of :func:`diagnose`; ``str()`` is the label.
 
     label — "silent", "P(m,n+,n-)", "transient" (not settled yet: the run is too short
-    to decide), "other" (long enough, and not silent nor periodic with m ≤ m_max) or
-    "undecided" (the run stopped early). reason — one sentence for people. m, n_plus,
+    to decide), "chaotic" (long enough, not silent nor periodic with m ≤ m_max, and its
+    largest Lyapunov exponent more than three standard errors above 0 with no trend) or
+    "undecided" (the run stopped early, or it is long enough and none of these is
+    proven). reason — one sentence for people. m, n_plus,
     n_minus — the period and contacts (PWL: entries) or impacts per period of the
     orbit found, or of the closest candidate for a transient. residual — the largest
     |X_k − X_{k−m}| over the tail (y in units of β, y' in units of max |y'|); rate —
@@ -75,7 +79,7 @@ class Classification:
 
 def classify(traj: Trajectory, tail: int | None = None, m_max: int = 60, rtol: float = 1e-7) -> str:
     """Name what ``traj`` settles on: "silent", "P(m,n+,n-)" (Sec. 5.1), "transient",
-    "other" or "undecided" — the label of :func:`diagnose` (which also gives the reason)."""
+    "chaotic" or "undecided" — the label of :func:`diagnose` (which also gives the reason)."""
     return diagnose(traj, tail=tail, m_max=m_max, rtol=rtol).label
 
 
@@ -119,8 +123,13 @@ def diagnose(traj: Trajectory, tail: int | None = None, m_max: int = 60,
     "transient" when the run (with its earlier chunks) spans fewer than
     ``SETTLE_DAMPING_TIMES`` T, or its best residual is still shrinking between
     measurements ≥ T apart — the reason names the closest candidate P(m,n+,n-) and
-    estimates the periods still needed; "other" when neither holds (quasi-periodic,
-    chaotic, or periodic with m > m_max); "undecided" when the run stopped early.
+    estimates the periods still needed. When neither holds: "chaotic" if the largest
+    Lyapunov exponent from the run's end (census._lyapunov_rows: flow Jacobians and
+    saltations, batch means) is more than three standard errors above 0 and passes the
+    transient test, else "undecided" (quasi-periodic, of period > m_max, or λ not
+    proven > 0: the reason gives λ and its error); "undecided" also when the run stopped
+    early. Impacting model: "silent" as soon as an impact on +β proves the chatter that
+    follows converges to rest there (kernel.chatter_constant, ε < 4πδ).
     """
     delta, beta = traj.params["delta"], traj.params["beta"]
     T = 2 / delta
@@ -140,6 +149,9 @@ def diagnose(traj: Trajectory, tail: int | None = None, m_max: int = 60,
     if traj.permanent_contact:
         return Classification("silent", "permanent contact at +β, proved by the energy bound "
                               "on the homogeneous part (Sec. 3)", **base)
+    proof = _chatter_proof(traj)
+    if proof is not None:
+        return Classification("silent", proof, **base)
     if (traj.params["kappa"] is not None and traj.legs and traj.legs[-1][1] == CONTACT_PLUS
             and tf - last_ev >= min(tail, span / 2) and float(traj.final[1]) > beta):
         return Classification("silent", f"in contact at +β without events for the last "
@@ -181,7 +193,7 @@ def diagnose(traj: Trajectory, tail: int | None = None, m_max: int = 60,
         m = int(ok[0]) + 1
         c = counts(m)
         if c is None:
-            return Classification("other", f"the strobe repeats with period {m}, but the "
+            return Classification("undecided", f"the strobe repeats with period {m}, but the "
                                   "boundary events per period do not", m=m,
                                   residual=float(res[m - 1]), residuals=res, **base)
         return Classification(f"P({m},{c[0]},{c[1]})",
@@ -250,8 +262,63 @@ def diagnose(traj: Trajectory, tail: int | None = None, m_max: int = 60,
             "transient",
             f"not settled after {total:.4g} periods ({why}): {near}{trend}; about "
             f"{needed:.2g} more periods needed", **fields)
-    return Classification(
-        "other",
-        f"not silent and no period ≤ {m_max} after {total:.4g} periods "
-        f"({total / T:.2g} damping times) and the residual {r_now:.1e} at period {m} is "
-        "not shrinking: quasi-periodic, chaotic or of longer period", **fields)
+    head = (f"not silent and no period ≤ {m_max} after {total:.4g} periods "
+            f"({total / T:.2g} damping times) and the residual {r_now:.1e} at period {m} is "
+            "not shrinking")
+    lam = _lyapunov(traj)
+    if lam is None:
+        return Classification("undecided", f"{head}; no Lyapunov exponent could be estimated "
+                              "from the run's end", **fields)
+    lam_, se, steady = lam
+    est = f"largest Lyapunov exponent {lam_:.3g} ± {se:.2g} per period"
+    if lam_ - 3 * se > 0 and steady:
+        return Classification("chaotic", f"{head}; {est}, more than three standard errors above 0 "
+                              "and without trend", **fields)
+    why = ("does not exclude 0" if not lam_ - 3 * se > 0 else
+           "is above 0, but the run fails the transient test (its halves disagree or its energy "
+           "relative to rest on +β is falling)")
+    return Classification("undecided", f"{head}; {est} {why}: quasi-periodic, of longer period "
+                          "or a slow transient, not proven chaotic", **fields)
+
+
+def _chatter_proof(traj: Trajectory) -> str | None:
+    """The reason "silent" if an impact of the run on +β proves that the chatter after it
+    converges to rest on +β (impacting model, ε < 4πδ: kernel.chatter_constant)."""
+    pr = traj.params
+    if pr["kappa"] is not None or not traj.events:
+        return None
+    from .kernel import chatter_constant
+
+    C = chatter_constant(pr["delta"], pr["eps"], pr["beta"])
+    if C <= 0:
+        return None
+    r = float(pr.get("r", 1.0))
+    for (te, kind, side, vel) in traj.events:
+        if kind != "impact" or side < 0:
+            continue
+        F = 4 * math.pi * pr["delta"] + pr["eps"] * math.cos(2 * math.pi * float(te))
+        w = r * abs(float(vel))
+        if F > 0 and w * w <= C * F ** (2 / 3):
+            return (f"chatter onto +β, proven at t = {float(te):.6g} (outgoing speed {w:.3g}): the "
+                    "rest of it stays near +β and converges to rest there (docs/basins.md)")
+    return None
+
+
+def _lyapunov(traj: Trajectory):
+    """(λ, standard error, steady) from the run's end state (census._lyapunov_rows), or None."""
+    from .census import _lyapunov_rows
+    from .errors import GearRattleError
+    from .kernel import default_flavour
+    from .params import Params
+
+    pr = traj.params
+    tf, yf, vf = (float(x) for x in traj.final[:3])
+    try:
+        lam, se, steady = _lyapunov_rows(Params(pr["delta"], pr["eps"], pr["beta"], pr["kappa"]),
+                                         float(pr.get("r", 1.0)), tf, np.array([yf]), np.array([vf]),
+                                         default_flavour())
+    except (GearRattleError, ValueError, FloatingPointError):  # a verdict, not a crash: undecided says why
+        return None
+    if not np.isfinite(lam[0]):
+        return None
+    return float(lam[0]), float(se[0]), bool(steady[0])

@@ -8,7 +8,8 @@ trajectory leaves its stroboscopic samples X_k = (y, y')(t0 + k) and its events 
 period. Each start gets one verdict:
 
 * **silent** — permanent contact at +β (PWL: in contact, y > β, no event over the whole
-  sample window; impacting model, r < 1: stuck on +β over the window);
+  sample window; impacting model, r < 1: stuck on +β over the window; or chatter,
+  proven: below);
 * **a periodic orbit** — the strobe repeats with period m ≤ ``m_max``. The first
   trajectory of a chunk that comes near a period-m cycle no known attractor explains
   (strobe residual below ``CANDIDATE_TOL``) seeds the engine
@@ -20,21 +21,28 @@ period. Each start gets one verdict:
 * **chaotic** — far from every period (best residual above ``CANDIDATE_TOL``) after
   ``SETTLE_DAMPING_TIMES`` damping times 2/δ, and its largest Lyapunov exponent, from
   the kernel's product of flow Jacobians and impact saltation matrices (eqs. 45-52)
-  along the trajectory (Benettin, block means), more than three standard errors above 0;
+  along the trajectory (Benettin, block means over the tail after one alignment
+  block), more than three standard errors above 0, and the run passes the transient
+  test (the two halves of the blocks agree; its energy relative to rest on +β shows
+  no downward trend: :func:`_lyapunov_rows`). Otherwise such a start runs on and, if
+  nothing else decides it, ends "undecided: non-periodic, λ not proven > 0";
 * **converging** (how code 5; labelled only at the end of the budget, when neither a
   capture nor settling came in time) — near a refined stable orbit, with its event
   counts, inside the radius ``_PROBE`` at which its remainder was probed with the same
   itinerary, and the distance ‖w‖ to it decaying geometrically at the rate ln ρ / m per
   period its multipliers predict (:func:`_converging`). This is a measured trend, not
   the contraction proof: the labels say which (``how``);
-* **chatter** (how code 6; impacting model with r = 1 only, when 4πδ > ε so the drive
-  pushes into +β at every phase) — the silent attractor reached in the limit: over the
-  whole window only impacts on +β, every period, with bounce heights below
-  ``_CHATTER_HEIGHT``·β and their speed falling. With elastic impacts such a start never
-  sticks (its bounce speed decays like e^(−δt), its impacts per period grow like
-  e^(δt)), so without this rule it runs into the events-per-period limit, undecided.
-  Measured (each window), not proven;
-* **undecided** — anything else (the periods run are recorded per start).
+* **chatter, proven** (how code 6; impacting model, any r ≤ 1, when ε < 4πδ so the
+  drive pushes into +β at every phase) — silent: the kernel stops a run at the first
+  impact on +β whose outgoing speed w satisfies w² ≤ C·F(t)^(2/3)
+  (:func:`gearrattle.kernel.chatter_constant`: a Lyapunov function, enclosed in
+  interval arithmetic, proves that the rest of the chatter never leaves a height
+  E*/F_min ≪ 2β of +β and converges to (β, 0)). With r = 1 such a start never sticks
+  (its bounce speed decays like e^(−δt/3), its impacts per period grow like e^(δt/3)),
+  so stepping it is both slow and, at a budget's end, undecided or (finite-time λ > 0)
+  wrongly "chaotic" (issue 16);
+* **undecided** — anything else, with the reason in ``how`` (:data:`HOW`; the periods
+  run are recorded per start).
 
 Per start the census also returns its event statistics over the periods it ran, from
 the kernel's recorded events: the time of its last boundary event (``last_event``; for
@@ -79,6 +87,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import GearRattleError
+from .kernel import _ST_CHATTER  # the kernel's status "chatter, proven" (kernel.STATUS)
 from .params import Params
 
 __all__ = ["census_chunk", "history_length", "merge", "wilson", "grid_starts", "random_starts", "Attractor", "BACKENDS",
@@ -117,16 +126,20 @@ _LYAP_PERIODS = 500
 _LYAP_BLOCKS = 10
 
 # Codes of how a start was labelled (the store's ``how`` variable).
-HOW = {"settled": 0, "captured": 1, "silent": 2, "non-periodic": 3, "undecided": 4, "converging": 5,
-       "chatter": 6}
+HOW = {"settled": 0, "captured": 1, "silent": 2, "chaotic": 3, "undecided": 4, "converging": 5,
+       "chatter, proven": 6, "undecided: kernel stopped": 7, "undecided: non-periodic, λ not proven > 0": 8}
+#: "undecided" (4): the budget ended without a verdict (nor a more specific reason below);
+#: "undecided: kernel stopped" (7): the kernel stopped the run (stalled, Zeno, events per
+#: period beyond _EVENTS_PER_PERIOD_STOP); "undecided: non-periodic, λ not proven > 0" (8):
+#: far from every period after the settling time, but the Lyapunov exponent's interval
+#: (λ ± 3 standard errors of its block means, and its halves agreeing: _lyapunov_rows)
+#: does not exclude 0 — neither chaos nor a periodic orbit is proven.
 #: "converging": the strobe distance to a refined stable orbit decays at the rate its
 #: multipliers predict (within _TREND_RATE), geometrically (log-residual of the fit at most
 #: _TREND_FIT), and the start is inside the radius _PROBE at which the orbit's remainder
 #: was probed with an unchanged itinerary. Measured, not proven (module docstring).
 _TREND_RATE = 0.2
 _TREND_FIT = 0.05
-#: "chatter" (impacting model, r = 1): bounce heights at most this fraction of β (below).
-_CHATTER_HEIGHT = 1e-4
 
 
 #: Outward speed given to a start resting on a wall with the drive pushing into it
@@ -168,18 +181,18 @@ def _advance_kernel(flavour):
 
     rate = [4.0]  # events per period and row to record (grows with the busy rows')
 
-    def advance(p: Params, r: float, y, v, t: float, n: int, threads=None):
+    def advance(p: Params, r: float, y, v, t: float, n: int, threads=None, chatter=True):
         if float(t) != math.floor(t):  # strobe phase not 0: one call per period, its final state
             parts = []
             for q in range(n):
-                parts.append(_one(p, r, y, v, t + q, 1, threads, True))
+                parts.append(_one(p, r, y, v, t + q, 1, threads, True, chatter))
                 y, v = parts[-1][0][:, 0, 0].copy(), parts[-1][0][:, 0, 1].copy()
             return (np.concatenate([a[0] for a in parts], axis=1), np.concatenate([a[1] for a in parts], axis=1),
-                    np.max([a[2] for a in parts], axis=0),
+                    _first_status(np.array([a[2] for a in parts])),
                     {key: np.concatenate([a[3][key] for a in parts], axis=1) for key in parts[0][3]})
-        return _one(p, r, y, v, t, n, threads, False)
+        return _one(p, r, y, v, t, n, threads, False, chatter)
 
-    def _one(p, r, y, v, t, n, threads, from_final):
+    def _one(p, r, y, v, t, n, threads, from_final, chatter):
         from .kernel import run_kernel
         N = y.size
         on, vv = _nudge(p, t, y, v)
@@ -189,7 +202,7 @@ def _advance_kernel(flavour):
         cap = max(_EVENTS_PER_PERIOD_MAX, _EVENTS_RECORDED / max(N * n, 1))
         kw = dict(periods=n, r=r, strobe=0 if from_final else n, strobe_from=None if from_final else int(t) + 1,
                   flavour=flavour, threads=threads, max_events=int(_EVENTS_PER_PERIOD_STOP * n),
-                  parallel=N > 1 and flavour == "compiled" and threads != 1)
+                  parallel=N > 1 and flavour == "compiled" and threads != 1, chatter=chatter)
         res = run_kernel(p.delta, p.eps, p.beta, p.kappa, y0=y, v0=vv, t0=float(t), events=E, **kw)
         ne = res.n_events_total
         rate[0] = min(max(rate[0], 1.25 * float(np.quantile(ne, 0.99)) / n), cap)
@@ -204,9 +217,18 @@ def _advance_kernel(flavour):
                 Q[key][over] = Q2[key]
             res.strobe[over], res.final[over], res.status[over] = r2.strobe, r2.final, r2.status
         S = res.final[:, None, 1:].copy() if from_final else res.strobe
+        # The time at which the chatter proof stopped a row (kernel status "chatter, proven").
+        Q["proof_t"] = np.where(res.status == _ST_CHATTER, res.final[:, 0], np.nan)[:, None]
         return S, C, res.status, Q
 
     return advance
+
+
+def _first_status(st):
+    """Per row (columns of st, one row per call in time order): the status of its first
+    call that did not end "ok" (0 if none)."""
+    bad = st != 0
+    return np.where(bad.any(axis=0), st[np.argmax(bad, axis=0), np.arange(st.shape[1])], 0)
 
 
 def _per_period(ev_t, ev_c, ev_v, ne, on, t, n):
@@ -537,12 +559,17 @@ def _lyapunov_rows(p: Params, r: float, t: float, y, v, flavour: str, threads=No
     the kernel's product of flow Jacobians and saltations (eqs. 45-52) applied to a
     tangent vector carried along (Benettin), renormalised every ``_LYAP_PERIODS /
     _LYAP_BLOCKS`` periods; the first block (the vector's alignment) is dropped and the
-    next ``_LYAP_BLOCKS`` block means give the estimate and its error. −∞ after sticking."""
+    next ``_LYAP_BLOCKS`` block means give the estimate, its error and whether the means
+    of the two halves of the blocks agree within three standard errors of their
+    difference, and the energy relative to rest on +β (y'²/2 + F(t)(β − y) at the block
+    ends) has no significant downward trend (the transient test: ``steady``). −∞ after
+    sticking."""
     from .kernel import run_kernel
     per = max(_LYAP_PERIODS // _LYAP_BLOCKS, 1)
     n = y.size
     u = np.tile(np.array([1.0, 1.0]) / math.sqrt(2), (n, 1))
     logs = np.zeros((n, _LYAP_BLOCKS + 1))
+    lnE = np.zeros((n, _LYAP_BLOCKS + 1))
     y, v = y.copy(), v.copy()
     for blk in range(_LYAP_BLOCKS + 1):
         _, vv = _nudge(p, t, y, v)
@@ -558,12 +585,33 @@ def _lyapunov_rows(p: Params, r: float, t: float, y, v, flavour: str, threads=No
         if p.kappa is None:
             y = np.clip(y, -p.beta, p.beta)
         t += per
+        # Energy relative to rest on +β, E = y'²/2 + F(t)(β − y) (same phase each block).
+        F = 4 * math.pi * p.delta + p.eps * math.cos(2 * math.pi * t)
+        with np.errstate(divide="ignore"):
+            lnE[:, blk] = np.log(v * v / 2 + max(F, 0.0) * np.maximum(p.beta - y, 0.0))
     L = logs[:, 1:]
+    h = _LYAP_BLOCKS // 2
     with np.errstate(invalid="ignore"):
         lam = L.mean(axis=1)
         se = L.std(axis=1, ddof=1) / math.sqrt(_LYAP_BLOCKS)
+        # The transient test: the means of the two halves of the blocks agree within three
+        # standard errors of their difference (a start still settling drifts between them).
+        sa = L[:, :h].std(axis=1, ddof=1) ** 2 / h
+        sb = L[:, h:].std(axis=1, ddof=1) ** 2 / (_LYAP_BLOCKS - h)
+        steady = np.abs(L[:, :h].mean(axis=1) - L[:, h:].mean(axis=1)) <= 3 * np.sqrt(sa + sb)
+        # ... and the energy relative to rest on +β shows no trend down (a chatter approaching
+        # the silent state has finite-time λ > 0 while its bounces die out): the slope of
+        # ln E over the block ends is not significantly negative (t-statistic below −3).
+        x = np.arange(_LYAP_BLOCKS + 1, dtype=float) - _LYAP_BLOCKS / 2
+        fin = np.all(np.isfinite(lnE), axis=1)
+        le = np.where(fin[:, None], lnE, 0.0)
+        slope = (le - le.mean(axis=1, keepdims=True)) @ x / (x @ x)
+        res_ = le - le.mean(axis=1, keepdims=True) - slope[:, None] * x[None, :]
+        s_err = np.sqrt((res_ ** 2).sum(axis=1) / (_LYAP_BLOCKS - 1) / (x @ x))
+        falling = ~fin | (slope < -3 * s_err)
+        steady &= ~falling
     lam = np.where(np.isnan(lam), -np.inf, lam)
-    return lam, np.where(np.isfinite(se), se, np.inf)
+    return lam, np.where(np.isfinite(se), se, np.inf), steady & np.isfinite(lam)
 
 
 def _residuals(Hl, m_max):
@@ -645,7 +693,9 @@ def census_chunk(spec: dict, y0, v0) -> dict:
     result, so chunks given the same list need not refine them again), ``threads``
     (kernel threads per call; None: numba's default) and ``block`` (periods per back-end
     call and between verdict checks; default ``_CHECK_EVERY``, times 2^j up to
-    ``_BLOCK_GROWTH`` while the live rows have 8·2^j or more events per period).
+    ``_BLOCK_GROWTH`` while the live rows have 8·2^j or more events per period) and
+    ``chatter`` (default True: the kernel's chatter proof, kernel.chatter_constant,
+    labels a chatter onto +β silent, "chatter, proven"; False steps it impact by impact).
     Returns per-start arrays ``code`` (index into ``attractors``, −1 undecided), ``how``
     (:data:`HOW`), ``periods`` (periods run until the verdict), ``final`` (y, y') at
     t0 + periods and ``samples`` (last ``keep`` strobe states), and ``attractors`` (list of
@@ -675,6 +725,7 @@ def census_chunk(spec: dict, y0, v0) -> dict:
     # does not survive a fork of a process that already started it).
     threads = spec.get("threads")
     fixed = spec.get("block")
+    chatter_proof = bool(spec.get("chatter", True))  # False: the chatter is stepped (bench baseline)
     block = max(1, int(fixed or _CHECK_EVERY))
     flav = "python" if backend == "python" or _default_backend() == "python" else "compiled"
     b = p.beta
@@ -704,8 +755,7 @@ def census_chunk(spec: dict, y0, v0) -> dict:
     next_lyap = np.zeros(N)
     settle = SETTLE_DAMPING_TIMES * 2 / p.delta
     ev_cap = _REFINE_EVENTS * (2 if p.kappa is not None else 1)
-    chatter = p.kappa is None and r == 1.0 and 4 * math.pi * p.delta > p.eps
-    u_chatter = math.sqrt(2 * (4 * math.pi * p.delta - p.eps) * b * _CHATTER_HEIGHT) if chatter else 0.0
+    why = np.full(N, HOW["undecided"], dtype=np.int64)  # an undecided start's reason (HOW)
 
     def label(rows, j, h, at=None):
         code[rows], how[rows], live[rows] = j, HOW[h], False
@@ -747,7 +797,7 @@ def census_chunk(spec: dict, y0, v0) -> dict:
     while k < budget and live.any():
         n = min(block, budget - k)
         li = np.nonzero(live)[0]
-        S, C, status, Q = adv(p, r, y[li], v[li], t0 + k, n, threads)
+        S, C, status, Q = adv(p, r, y[li], v[li], t0 + k, n, threads, chatter_proof)
         li0, cut[li] = li, n
         if p.kappa is None:
             S[..., 0] = np.clip(S[..., 0], -b, b)  # last-ulp overshoot of a wall
@@ -760,10 +810,21 @@ def census_chunk(spec: dict, y0, v0) -> dict:
             H[li] = np.concatenate([H[li, n:], Ss], axis=1)
             C3[li] = np.concatenate([C3[li, n:], C], axis=1)
             VM[li] = np.concatenate([VM[li, n:], Q["speed_max"]], axis=1)
-        bad = status != 0
+        proof = status == _ST_CHATTER
+        if proof.any():  # chatter onto +β proven to converge to the silent state (kernel.chatter_constant)
+            rows = li[proof]
+            if silent_j < 0:
+                atts.append(Attractor(type="silent", points=np.array([[b, 0.0]])))
+                silent_j = len(atts) - 1
+            label(rows, silent_j, "chatter, proven")
+            with np.errstate(all="ignore"):
+                ran[rows] = np.nanmin(Q["proof_t"][proof], axis=1) - t0
+        bad = (status != 0) & ~proof
         if bad.any():  # the kernel stopped (stalled, Zeno, max events): undecided, with its periods
             live[li[bad]] = False
-            li, S = li[~bad], S[~bad]
+            why[li[bad]] = HOW["undecided: kernel stopped"]
+        if proof.any() or bad.any():
+            li, S = li[~(bad | proof)], S[~(bad | proof)]
         # 1. Inside the contraction neighbourhood of a known stable orbit, at any sample.
         for j, a in enumerate(atts):
             if a.radius.size and np.any(a.radius > 0) and li.size:
@@ -796,26 +857,6 @@ def census_chunk(spec: dict, y0, v0) -> dict:
                 silent_j = len(atts) - 1
             label(li[sil], silent_j, "silent")
             li, Hl = li[~sil], Hl[~sil]
-        # 2b. Chatter onto +β (impacting model, r = 1, the drive pushing into +β at every
-        # phase, 4πδ > ε): every period of the window has impacts on +β and no other event,
-        # the bounces are low (speed u ≤ √(2 F_min β·_CHATTER_HEIGHT), F_min = 4πδ − ε, so
-        # heights u²/(2 F_min) ≤ _CHATTER_HEIGHT·β) and their largest speed fell from the
-        # older half of the window to the newer. With r = 1 such a start never sticks: its
-        # bounce speed decays like e^(−δt) while its impacts per period grow like e^(δt),
-        # the approach to the silent state at +β (which it reaches only in the limit).
-        if chatter and li.size:
-            c0 = C3[li, :, 0]
-            hh = L // 2
-            with np.errstate(invalid="ignore"):
-                older, newer = np.max(VM[li, :hh], axis=1), np.max(VM[li, hh:], axis=1)
-                cht = (np.all(c0 >= 1, axis=1) & np.all(C3[li, :, 2] == c0, axis=1)
-                       & (newer < older) & (older <= u_chatter))
-            if cht.any():
-                if silent_j < 0:
-                    atts.append(Attractor(type="silent", points=np.array([[b, 0.0]])))
-                    silent_j = len(atts) - 1
-                label(li[cht], silent_j, "chatter")
-                li, Hl = li[~cht], Hl[~cht]
         if not li.size:
             continue
         # 3. Periodic: the smallest m whose strobe residual is small, with whole event counts.
@@ -897,8 +938,9 @@ def census_chunk(spec: dict, y0, v0) -> dict:
             far = (resid.min(axis=1) > CANDIDATE_TOL) & live[li] & (k >= next_lyap[li])
             if far.any():
                 rows = li[far]
-                lam, se = _lyapunov_rows(p, r, t0 + k, y[rows], v[rows], flav, threads)
-                chaos = lam - 3 * se > 0
+                lam, se, steady = _lyapunov_rows(p, r, t0 + k, y[rows], v[rows], flav, threads)
+                chaos = (lam - 3 * se > 0) & steady
+                why[rows[~chaos]] = HOW["undecided: non-periodic, λ not proven > 0"]
                 next_lyap[rows] = k + max(2 / p.delta, 4 * _LYAP_PERIODS)
                 if chaos.any():
                     if chaos_j < 0:
@@ -906,7 +948,9 @@ def census_chunk(spec: dict, y0, v0) -> dict:
                         atts.append(Attractor(type="chaotic", points=np.zeros((0, 2)), lyapunov=float(lam[i]),
                                               lyapunov_se=float(se[i])))
                         chaos_j = len(atts) - 1
-                    label(rows[chaos], chaos_j, "non-periodic")
+                    label(rows[chaos], chaos_j, "chaotic")
+    und = code < 0
+    how[und] = why[und]
     samples = (H[:, L - keep:] * scale) if keep else np.zeros((N, 0, 2))
     with np.errstate(invalid="ignore", divide="ignore"):
         mean = np.where(n_hit > 0, v_sum / np.maximum(n_hit, 1), np.nan)
@@ -921,7 +965,7 @@ def census_chunk(spec: dict, y0, v0) -> dict:
 def _same(a: dict, b: dict, scale, tol=1e-6) -> bool:
     if a["type"] != b["type"]:
         return False
-    if a["type"] in ("silent", "chaotic", "non-periodic"):
+    if a["type"] in ("silent", "chaotic"):
         return True  # one label each (distinct chaotic attractors are not told apart)
     pa, pb = np.asarray(a["points"]), np.asarray(b["points"])
     if not pa.size or not pb.size:
@@ -990,7 +1034,7 @@ def _chunk_task(spec, y0, v0):
 
 
 def default_budget(delta: float) -> int:
-    """Periods per start before a verdict of 'non-periodic' or 'undecided': 10 damping times 2/δ."""
+    """Periods per start before a verdict of 'chaotic' or 'undecided': 10 damping times 2/δ."""
     return int(math.ceil(20 / delta))
 
 

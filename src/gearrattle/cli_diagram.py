@@ -17,7 +17,7 @@ for --settle forcing periods (5 times that at the first value), then keeps --sam
 strobe points (y, y') at t0 + k. With --both-ways a second sweep comes down from --to:
 where the two disagree, two attractors coexist (hysteresis). A value whose samples do
 not repeat with a period m <= --m-max to --rtol (y in units of beta, y' of 2 pi beta)
-is settled again, up to --extend times, then labelled non-periodic.
+is settled again, up to --extend times, then labelled undecided (with the reason).
 
 Over the points go the exact branches: every periodic run of the sweeps (and, with
 --families M, the P(m,1,0) and P(m,1,1) orbits with m <= M at --from) is refined into
@@ -220,7 +220,7 @@ def plot(path, res, p, param):
         ax.plot(xs, ys, ".", ms=3 if sw["direction"] == "up" else 5, color=colours[sw["direction"]],
                 alpha=0.8 if sw["direction"] == "up" else 0.45, zorder=3 if sw["direction"] == "up" else 2)
         # No strobe points where the run chattered: a cross on the wall it was coming to rest on.
-        ch = [(q["value"], math.copysign(1.0, q["final"][0])) for q in sw["points"] if q["label"] == "chattering"]
+        ch = [(q["value"], math.copysign(1.0, q["final"][0])) for q in sw["points"] if (q.get("reason") or "").startswith("chattering")]
         if ch:
             ax.plot(*zip(*ch), "x", ms=5 if sw["direction"] == "up" else 7, color=colours[sw["direction"]],
                     alpha=0.8 if sw["direction"] == "up" else 0.45)

@@ -24,18 +24,21 @@ what the run settles on. Defaults: the Fig. 17 parameters in the PWL model (kapp
 All quantities are non-dimensional (eq. 13); --json follows docs/json.md.
 
 The verdict ("attractor") is one of:
-  silent       permanent contact at +beta (Sec. 3), or stuck on +beta (impacting);
+  silent       permanent contact at +beta (Sec. 3), stuck on +beta, or a chatter onto
+               +beta proven to come to rest there (impacting, eps < 4*pi*delta);
   P(m,n+,n-)   the strobe (y, y') at integer t repeats with period m <= --m-max to
                --rtol, with n+ / n- contacts (PWL) or impacts at +beta / -beta per m
                periods (Sec. 5.1);
   transient    not settled yet: the run is too short to decide;
-  other        not silent nor periodic, although the run is long enough;
-  undecided    the run stopped early (see "status").
+  chaotic      long enough, not silent nor periodic, and the largest Lyapunov
+               exponent more than three standard errors above 0, without trend;
+  undecided    none of these is proven (the reason says why), or the run stopped
+               early (see "status").
 Transients die out like exp(-delta*t/2), i.e. over the damping time 2/delta periods
 (4e4 at Fig. 17), and shrinking to --rtol can take ~16 damping times. A run shorter
 than 3 damping times, or whose residual is still shrinking, is therefore called
 "transient", with the closest candidate orbit, its residual and an estimate of the
-periods still needed, rather than "other". --settle integrates until the verdict is
+periods still needed, rather than "undecided". --settle integrates until the verdict is
 no longer "transient" (the simulator does ~1e5 periods/s; the Fig. 17 start settles
 on P(20,7,0) after about 5.2e5 periods, in the PWL and the impacting model).
 

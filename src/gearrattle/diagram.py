@@ -18,14 +18,18 @@ the multipliers of the rattling orbits have modulus e^(−δm/2) per m periods, 
 the decay is slower still. When the samples do not repeat with a period m ≤ ``m_max``
 to ``rtol`` (y in units of β, y' of 2πβ), the value is settled again for ``settle``
 periods, up to ``extend`` times; what is still not periodic then is labelled
-"non-periodic" (chaotic, quasi-periodic, of period > m_max, or a transient slower
-than the budget) and its samples are drawn all the same. Labels: P(m,n₊,n₋) (n± impacts
-or contact entries at ±β per m periods, section 5.1), "silent" (permanent contact, no
-event: Sec. 3; stuck on +β at r < 1), "non-periodic", "chattering" (more impacts or
-contacts than a periodic state has, :func:`_max_events`: the approach to rest on +β by
-ever smaller bounces: at r = 1 without end; in the PWL model until permanent contact
-is proven, with up to √(2κ)/π contacts per period on the way; the state is carried on
-all the same), or "stalled" (the simulator stopped otherwise).
+"undecided" (chaotic, quasi-periodic, of period > m_max, or a transient slower than the
+budget: the diagram runs no Lyapunov test, so it never claims "chaotic") and its samples
+are drawn all the same. Labels — the vocabulary of the census and of simulate's verdict:
+P(m,n₊,n₋) (n± impacts or contact entries at ±β per m periods, section 5.1), "silent"
+(permanent contact, no event: Sec. 3; stuck on +β at r < 1; or, impacting model with
+ε < 4πδ, a chatter onto +β proven to converge to rest there, kernel.chatter_constant:
+its samples are then that rest state (β, 0)), or "undecided" with a ``reason``: not
+periodic after settling (store kind 2), "chattering" (kind 4: more impacts or contacts
+than a periodic state has, :func:`_max_events`, and no chatter proof yet — in the PWL
+model until permanent contact is proven, with up to √(2κ)/π contacts per period on the
+way; the state is carried on all the same), or "stalled: …" (kind 3, the simulator
+stopped otherwise).
 
 The compiled kernel (:func:`gearrattle.kernel.run_kernel`) does the settling when numba
 is importable, the exact scalar simulator (:func:`gearrattle.simulation.simulate`)
@@ -77,7 +81,13 @@ SETTLE_DAMPING_TIMES = 4.0
 #: Factor on ``settle`` at the first value of a sweep (it starts from an arbitrary state).
 FIRST_FACTOR = 5
 #: Kinds of a value's verdict (the store's ``kind`` variable).
-KIND = {"periodic": 0, "silent": 1, "non-periodic": 2, "stalled": 3, "chattering": 4, "pending": -1}
+KIND = {"periodic": 0, "silent": 1, "undecided": 2, "stalled": 3, "chattering": 4, "pending": -1}
+#: Why a value of each kind is labelled "undecided" (the points' ``reason``).
+_REASON = {KIND["undecided"]: "not periodic with m ≤ m_max after settling (the diagram runs no Lyapunov test: "
+                              "chaotic, quasi-periodic, of longer period or a slow transient)",
+           KIND["chattering"]: "chattering: more impacts or contacts than a periodic state has, and no chatter "
+                               "proof (kernel.chatter_constant) yet",
+           KIND["stalled"]: "stalled"}
 #: Largest settling run handed to the scalar simulator at once (it keeps every leg).
 _SIM_CHUNK = 20_000
 #: Boundary events per period a settling run may spend (:func:`_max_events`).
@@ -140,7 +150,7 @@ def _advance(pars, y, v, t, periods, backend):
     if backend == "kernel":
         from .kernel import COUNT_COLUMNS, run_kernel
         res = run_kernel(delta, eps, beta, kappa, y0=y, v0=v, t0=t, periods=periods, r=r, parallel=False,
-                         max_events=_max_events(periods, kappa))
+                         max_events=_max_events(periods, kappa), chatter=True)
         c = res.counts[0]
         return (float(res.final[0, 0]), float(res.final[0, 1]), float(res.final[0, 2]), res.status_text(0),
                 bool(res.permanent[0]), int(c[COUNT_COLUMNS.index(kind + "+")]),
@@ -287,6 +297,10 @@ def settle_value(spec: dict, value: float, y: float, v: float, tau: float, first
         if settled or perm:
             break
     out = {"final": (float(y), float(v), float(tau)), "periods": run, "status": status}
+    if status.startswith("chatter, proven"):  # silent: the samples are the state it converges to
+        out.update(kind=KIND["silent"], period=0, n_plus=0, n_minus=0, residual=math.nan,
+                   y=np.full(K, pars[2]), v=np.zeros(K))
+        return out
     if status != "ok":
         out.update(kind=KIND["chattering" if status == "max_events" else "stalled"], period=0, n_plus=0,
                    n_minus=0, residual=math.nan, y=np.full(K, np.nan), v=np.full(K, np.nan))
@@ -297,18 +311,27 @@ def settle_value(spec: dict, value: float, y: float, v: float, tau: float, first
         kind = KIND["silent"] if (perm or n_p + n_m == 0) else KIND["periodic"]
     else:
         n_p = n_m = 0
-        kind = KIND["silent"] if perm else KIND["non-periodic"]
+        kind = KIND["silent"] if perm else KIND["undecided"]
     out.update(kind=kind, period=m, n_plus=n_p, n_minus=n_m, residual=resid, y=S[:, 0].copy(), v=S[:, 1].copy())
     return out
 
 
 def label(kind: int, m: int, n_plus: int, n_minus: int, status: str = "") -> str:
-    """A value's label: P(m,n₊,n₋), silent, non-periodic, stalled: …, or pending (not run)."""
+    """A value's label: P(m,n₊,n₋), silent, undecided (:func:`reason` says why), or
+    pending (not run) — the vocabulary of the census and of simulate's verdict; the
+    diagram never claims "chaotic" (it runs no Lyapunov test)."""
     if kind == KIND["periodic"]:
         return f"P({m},{n_plus},{n_minus})"
-    if kind == KIND["stalled"]:
-        return f"stalled: {status}" if status else "stalled"
+    if kind in _REASON:
+        return "undecided"
     return next(k for k, c in KIND.items() if c == kind)
+
+
+def reason(kind: int, status: str = "") -> str | None:
+    """Why a value is labelled "undecided" (None for the other labels)."""
+    if kind == KIND["stalled"]:
+        return status or "stalled"
+    return _REASON.get(kind)
 
 
 def sweep_segment(spec: dict, values, y: float, v: float, tau: float, first: bool) -> dict:
@@ -399,8 +422,8 @@ def run_sweep(params: Params, param: str, lo: float, hi: float, steps: int, *, r
     attrs = {"gearrattle_version": version(), "command": "diagram", "model": params.model,
              **{k: ("inf" if v is None else v) for k, v in spec.items()},
              "description": "brute-force bifurcation diagram (diagram.py): strobe samples y, v at t0 + k after "
-                            "settling at each value; kind 0 periodic, 1 silent, 2 non-periodic, 3 stalled, -1 "
-                            "not run; branches in the attribute 'branches' (JSON)"}
+                            "settling at each value; kind 0 periodic, 1 silent, 2 undecided (not periodic), "
+                            "3 stalled, 4 chattering, -1 not run; branches in the attribute 'branches' (JSON)"}
     tmpl = xr.Dataset(
         {"y": (("sweep", "value", "sample"), np.full((S, n, K), np.nan)),
          "v": (("sweep", "value", "sample"), np.full((S, n, K), np.nan)),
@@ -537,6 +560,7 @@ def _sweeps_of(ds, sweeps, status) -> list:
                         "v": [float(a) for a in A["v"][s, i]],
                         "label": label(int(A["kind"][s, i]), m, int(A["n_plus"][s, i]), int(A["n_minus"][s, i]),
                                        status.get((s, i), "")),
+                        "reason": reason(int(A["kind"][s, i]), status.get((s, i), "")),
                         "period": m or None, "residual": float(A["residual"][s, i]),
                         "periods": float(A["periods"][s, i]),
                         "final": [float(A["final_y"][s, i]), float(A["final_v"][s, i])]})

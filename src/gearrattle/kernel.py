@@ -87,6 +87,7 @@ state, from which simulate()'s Trajectory evaluates the run at any time).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
 import os
@@ -127,16 +128,20 @@ STATUS = ("ok", "max_events",
           "stalled: freeplay crossing: root finder failed",
           "stalled: contact exit: root finder failed",
           "stalled: contact leg did not resolve (sticking near grazing)",
-          "stalled: events without time advance (Zeno)")
-_ST_OK, _ST_MAX, _ST_FP_GRAZE, _ST_TURN, _ST_FP_ROOT, _ST_CT_ROOT, _ST_CT_STICK, _ST_ZENO = range(8)
+          "stalled: events without time advance (Zeno)",
+          "chatter, proven: converges to the silent state on +beta")
+(_ST_OK, _ST_MAX, _ST_FP_GRAZE, _ST_TURN, _ST_FP_ROOT, _ST_CT_ROOT, _ST_CT_STICK, _ST_ZENO,
+ _ST_CHATTER) = range(9)
 
 # Leg outcomes.
 _FOUND, _NONE, _STALL, _PERM = 0, 1, 2, 3
 
 # Layout of the parameter vector P handed to every compiled function.
 (P_D, P_E, P_B, P_K, P_R, P_F0, P_FMIN, P_F1, P_F2, P_F3, P_FOURPID, P_TWOPI, P_K2, P_OMEGA,
- P_HALF, P_POFF, P_PAMP, P_IMPACT, P_PI, P_SPH) = range(20)
-_NP = 20  # P_SPH: the strobe phase φ (samples at k + φ), set by run_kernel
+ P_HALF, P_POFF, P_PAMP, P_IMPACT, P_PI, P_SPH, P_CHAT) = range(21)
+# P_SPH: the strobe phase φ (samples at k + φ), set by run_kernel; P_CHAT: the chatter
+# proof's constant C (run_kernel's ``chatter``; 0: off), :func:`chatter_constant`.
+_NP = 21
 
 # Generated flows, bound to their compiled versions by compile_kernel() (numba resolves
 # globals when it compiles, i.e. at the first call, after the binding).
@@ -1017,6 +1022,12 @@ def _run_one(i, P, t0, y0, v0, t_end, max_events, k_lo, strobe, final, counts, s
                     else:
                         a0, a1, a2, a3 = _salt_m(tn, vs, P[P_D], P[P_E], r)
                     J0, J1, J2, J3 = a0 * J0 + a1 * J2, a0 * J1 + a1 * J3, a2 * J0 + a3 * J2, a2 * J1 + a3 * J3
+                # Chatter onto +β proven (chatter_constant): the rest of the sequence stays
+                # within a height E*/g_min of +β and converges to the silent state (β, 0).
+                if side > 0 and P[P_CHAT] > 0 and a_push > 0 and vout * vout <= P[P_CHAT] * a_push ** (2.0 / 3.0):
+                    st = _ST_CHATTER
+                    t, y, v = tn, b, vout
+                    break
                 # Chattering below the resolution of y near β: sticking (Zeno limit of r < 1).
                 if a_push > 0 and vout * vout <= 2 * a_push * 64 * _ULP * b:
                     if keep_ev:
@@ -1481,6 +1492,83 @@ def _params_vector(delta, eps, beta, kappa, r):
     return P
 
 
+#: The chatter proof's decay rate κ of E·g^(−2/3), as a fraction of δ (any κ < 2δ/3 works;
+#: a small one leaves the most room μ − κ for the remainder, so the largest threshold).
+_CHATTER_KAPPA = 0.05
+#: Subintervals of the forcing period on which the proof's suprema are enclosed.
+_CHATTER_PIECES = 256
+
+
+def chatter_constant(delta: float, eps: float, beta: float) -> float:
+    """C such that an impact on +β at time t₀ with outgoing speed w, w² ≤ C·F(t₀)^(2/3),
+    proves that the motion converges to the silent state (y, y') = (β, 0) without ever
+    reaching −β (impacting model, any r ≤ 1); 0 when no such C exists (ε ≥ 4πδ: the drive
+    pulls off +β at some phase). The proof (docs/basins.md, "chatter, proven"):
+
+    With z = β − y ≥ 0 the flight is z'' + δz' = −g(t), g = F = 4πδ + ε cos 2πt ≥ g_min =
+    4πδ − |ε| > 0, and an impact (z = 0) maps z' ↦ −r z'. Let E = z'²/2 + gz and
+
+        V = φ(E + χ z z') + ρ z²,   φ = e^{κt} g^{−2/3},   χ = (ln g)'/3 + μ,
+        ρ = −((φχ)' − δφχ)/2,
+
+    with μ = δ − κ/2 (κ = _CHATTER_KAPPA·δ). Along a flight (E' = −δz'² + g'z,
+    (zz')' = z'² − gz − δzz') the terms in z'², z and zz' of V' are φ(κ/2 − δ + μ)z'² = 0,
+    −φg(μ − κ)z and 0 (ρ is chosen to cancel it), so V' = −φg(μ − κ)z + ρ'z²; at an impact
+    z = 0 and V drops by φ(1 − r²)z'²/2 ≥ 0. With z ≤ E/g and R ≥ |ρ'/φ|/g², V' ≤ 0 while
+    E ≤ E* = (μ − κ)/R. There, with X ≥ |χ|, Q ≥ |ρ/φ| and |z'| ≤ √(2E),
+    |V/φ − E| ≤ ηE, η = X√(2E*)/g_min + QE*/g_min². From an impact at t₀ (V = φ(t₀)w²/2),
+    as long as E ≤ E*: E(t) ≤ (w²/2)·e^{−κ(t−t₀)}(g(t)/g(t₀))^(2/3)/(1 − η), which stays
+    below E* for ever when w² ≤ 2E*(1 − η)(g(t₀)/g_max)^(2/3) — so E ≤ E* holds for ever
+    (E is continuous along flights and drops at impacts), E → 0 like e^{−κt}, and every
+    flight stays within E*/g_min < 2β of +β. R, X, Q are suprema over one period enclosed
+    in interval arithmetic (mpmath.iv) on _CHATTER_PIECES subintervals; C carries a
+    relative margin 1e-6 for the rounding of the computed impact state.
+    """
+    return _chatter_constant(float(delta), float(eps), float(beta))
+
+
+@functools.lru_cache(maxsize=64)
+def _chatter_constant(delta, eps, beta):
+    from mpmath import iv
+
+    g_min = 4 * math.pi * delta - abs(eps)
+    if not (delta > 0 and g_min > 0 and beta > 0):
+        return 0.0
+    kap = _CHATTER_KAPPA * delta
+    mu = delta - kap / 2
+    A = iv.mpf(4) * iv.pi * delta
+    e = iv.mpf(eps)
+    w = 2 * iv.pi
+    R = X = Q = iv.mpf(0)
+    for j in range(_CHATTER_PIECES):
+        t = iv.mpf([j, j + 1]) / _CHATTER_PIECES
+        c, s = iv.cos(w * t), iv.sin(w * t)
+        g = A + e * c
+        g1, g2, g3 = -e * w * s, -e * w * w * c, e * w ** 3 * s
+        L1 = g1 / g
+        L2 = g2 / g - L1 * L1
+        L3 = g3 / g - g2 * g1 / (g * g) - 2 * L1 * L2
+        a = kap - L1 * 2 / 3
+        ap = -L2 * 2 / 3
+        chi, chip, chipp = L1 / 3 + mu, L2 / 3, L3 / 3
+        psi1 = a * chi + chip  # (φχ)'/φ
+        psi2 = (a * a + ap) * chi + 2 * a * chip + chipp  # (φχ)''/φ
+        rho = -(psi1 - delta * chi) / 2  # ρ/φ
+        rhop = -(psi2 - delta * psi1) / 2  # ρ'/φ
+        R = iv.mpf(max(R.b, (abs(rhop) / (g * g)).b))  # upper ends: suprema over the piece
+        X = iv.mpf(max(X.b, abs(chi).b))
+        Q = iv.mpf(max(Q.b, abs(rho).b))
+    gmin = iv.mpf(4) * iv.pi * delta - abs(e)
+    gmax = iv.mpf(4) * iv.pi * delta + abs(e)
+    Es = (iv.mpf(mu) - kap) / R if R.b > 0 else iv.mpf(2 * beta) * gmin
+    Es = iv.mpf(min(Es.a, (iv.mpf(2 * beta) * gmin * 0.5).a))  # flights within β of +β
+    eta = X * iv.sqrt(2 * Es) / gmin + Q * Es / (gmin * gmin)
+    if not eta.b < 1:
+        return 0.0
+    C = 2 * Es * (1 - eta) / gmax ** (iv.mpf(2) / 3)
+    return float(C.a) * (1 - 1e-6)
+
+
 def run_kernel(delta: float = FIG17["delta"], eps: float = FIG17["eps"], beta: float = FIG17["beta"],
                kappa: float | None = FIG17["kappa"], y0=(0.0,), v0=None, t0=0.0,
                periods: float = 200, r: float = 1.0, *, strobe: int = 0, strobe_from=None,
@@ -1488,13 +1576,16 @@ def run_kernel(delta: float = FIG17["delta"], eps: float = FIG17["eps"], beta: f
                max_events: int = 10_000_000, parallel: bool | None = None,
                threads: int | None = None, flavour: str | None = None,
                trim: bool = False, strobe_phase: float = 0.0,
-               interval_counts: bool = False) -> KernelResult:
+               interval_counts: bool = False, chatter: bool = False) -> KernelResult:
     """Advance every start (t0, y0, v0) for ``periods`` periods with the event kernel.
 
     ``y0``, ``v0``, ``t0`` broadcast to one shape (v0 defaults to 2πδ, the Fig. 17
     start). ``strobe``: the number of stroboscopic samples kept per trajectory, at the
     times k + φ, k = ``strobe_from``, … (default: the last ``strobe`` such times up to the
     end), φ = ``strobe_phase`` ∈ [0, 1) (the Poincaré section 2πt ≡ 2πφ of the forcing).
+    ``chatter`` (impacting model): stop a trajectory at the first impact on +β that proves
+    the rest of its chatter converges to the silent state (:func:`chatter_constant`), with
+    status "chatter, proven" and its final state that impact's outgoing state.
     ``interval_counts``: also count the events per strobe interval, j ↦ [T_{j−1}, T_j) with
     T_j = k_lo + j + φ the time of sample j (:attr:`KernelResult.interval_counts`).
     ``jacobian``: record the Jacobian product (for :meth:`KernelResult.lyapunov`).
@@ -1537,6 +1628,10 @@ def run_kernel(delta: float = FIG17["delta"], eps: float = FIG17["eps"], beta: f
         # The mpmath flavour takes φ as given (a number of the caller's precision).
         sph = strobe_phase if fl.name == "mpmath" else phase
         P = P[:P_SPH] + (fl.num(sph),) + P[P_SPH + 1:]
+    if chatter and kappa is None:
+        C = chatter_constant(delta, eps, beta)
+        if C > 0:
+            P = P[:P_CHAT] + (fl.num(C),) + P[P_CHAT + 1:]
     t_end = t0a + float(periods)
     if strobe_from is None:
         k_lo = np.floor(t_end - phase).astype(np.int64) - (strobe - 1)

@@ -181,7 +181,7 @@ COMMANDS = {
                 "samples": int, "backend": OneOf("kernel", "simulate"),
                 "sweeps": [{"direction": OneOf("up", "down"), "start": {"y0": NUMBER, "v0": NUMBER},
                             "points": [{"value": NUMBER, "y": [Null(NUMBER)], "v": [Null(NUMBER)], "label": str,
-                                        "period": Null(int), "residual": Null(NUMBER), "periods": NUMBER,
+                                        "reason": Null(str), "period": Null(int), "residual": Null(NUMBER), "periods": NUMBER,
                                         "final": [NUMBER]}]}],
                 "branches": Null([{"type": str, "period": int, "seed": str, "start": NUMBER,
                                    "points": [{"value": NUMBER, "stable": bool, "y": [NUMBER], "v": [NUMBER],

@@ -23,8 +23,8 @@ same functions interpreted on floats with ``model_math``: without numba, or with
 What a run settles on is judged by :func:`diagnose` (:func:`classify` gives its label)
 on the stroboscopic samples of the tail, against the damping time 2/δ over which
 transients die out: "silent", "P(m,n+,n-)" (Sec. 5.1), "transient" (too short to
-decide, with the closest candidate and the periods still needed), "other" or
-"undecided" (gearrattle/attractor.py). :func:`simulate_long` runs many periods in
+decide, with the closest candidate and the periods still needed), "chaotic" (a
+Lyapunov interval above 0) or "undecided" with the reason (gearrattle/attractor.py). :func:`simulate_long` runs many periods in
 chunks and, with ``settle=True``, until the verdict is no longer "transient". Many
 trajectories at once: :func:`simulate_batch` (gearrattle/batch.py, the same kernel).
 """
@@ -374,7 +374,7 @@ def simulate_long(delta: float = FIG17["delta"], eps: float = FIG17["eps"],
     split of the leg in progress: nothing is lost beyond an ulp). Only the last chunk is
     kept (``keep=True`` keeps them all, e.g. for a plot); event counts are totalled.
     After every chunk the tail is classified (:func:`diagnose`) with the whole run's
-    length and the residuals of earlier chunks, so "transient" versus "other" is judged
+    length and the residuals of earlier chunks, so "transient" versus "chaotic"/"undecided" is judged
     on the run, not the chunk. ``settle=True``: stop as soon as the verdict is no longer
     "transient", after at most ``periods`` (default :func:`default_settle_periods`).
     ``progress`` receives a one-line report at most about once a second. ``m_max``,
