@@ -24,7 +24,7 @@ period. Each start gets one verdict:
   along the trajectory (Benettin, block means over the tail after one alignment
   block), more than three standard errors above 0, and the run passes the transient
   test (the two halves of the blocks agree; its energy relative to rest on +β shows
-  no downward trend: :func:`_lyapunov_rows`). Otherwise such a start runs on and, if
+  no downward trend, the spread of its strobe samples no trend: :func:`_lyapunov_rows`). Otherwise such a start runs on and, if
   nothing else decides it, ends "undecided: non-periodic, λ not proven > 0";
 * **converging** (how code 5; labelled only at the end of the budget, when neither a
   capture nor settling came in time) — near a refined stable orbit, with its event
@@ -218,7 +218,9 @@ def _advance_kernel(flavour):
             res.strobe[over], res.final[over], res.status[over] = r2.strobe, r2.final, r2.status
         S = res.final[:, None, 1:].copy() if from_final else res.strobe
         # The time at which the chatter proof stopped a row (kernel status "chatter, proven").
-        Q["proof_t"] = np.where(res.status == _ST_CHATTER, res.final[:, 0], np.nan)[:, None]
+        pr = (res.status == _ST_CHATTER)[:, None]
+        for j, key in enumerate(("proof_t", "proof_y", "proof_v")):  # and the state there, (β, −w)
+            Q[key] = np.where(pr, res.final[:, j:j + 1], np.nan)
         return S, C, res.status, Q
 
     return advance
@@ -561,21 +563,26 @@ def _lyapunov_rows(p: Params, r: float, t: float, y, v, flavour: str, threads=No
     _LYAP_BLOCKS`` periods; the first block (the vector's alignment) is dropped and the
     next ``_LYAP_BLOCKS`` block means give the estimate, its error and whether the means
     of the two halves of the blocks agree within three standard errors of their
-    difference, and the energy relative to rest on +β (y'²/2 + F(t)(β − y) at the block
-    ends) has no significant downward trend (the transient test: ``steady``). −∞ after
-    sticking."""
+    difference, the energy relative to rest on +β (y'²/2 + F(t)(β − y) at the block
+    ends) has no significant downward trend, and the spread of each block's strobe
+    samples no significant trend either way (slopes of their logs within 3 standard
+    errors: the transient test, ``steady``). −∞ after sticking."""
     from .kernel import run_kernel
     per = max(_LYAP_PERIODS // _LYAP_BLOCKS, 1)
     n = y.size
     u = np.tile(np.array([1.0, 1.0]) / math.sqrt(2), (n, 1))
     logs = np.zeros((n, _LYAP_BLOCKS + 1))
     lnE = np.zeros((n, _LYAP_BLOCKS + 1))
+    lnS = np.zeros((n, _LYAP_BLOCKS + 1))  # log of the spread of each block's strobe samples
     y, v = y.copy(), v.copy()
     for blk in range(_LYAP_BLOCKS + 1):
         _, vv = _nudge(p, t, y, v)
         res = run_kernel(p.delta, p.eps, p.beta, p.kappa, y0=y, v0=vv, t0=float(t), periods=per, r=r,
-                         jacobian=True, flavour=flavour, threads=threads,
+                         jacobian=True, flavour=flavour, threads=threads, strobe=per,
                          parallel=n > 1 and flavour == "compiled" and threads != 1)
+        Sb = res.strobe / np.array([p.beta, 2 * math.pi * p.beta])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            lnS[:, blk] = 0.5 * np.log(np.var(Sb[:, :, 0], axis=1) + np.var(Sb[:, :, 1], axis=1))
         w = np.einsum("nij,nj->ni", res.jacobian, u)
         g = np.hypot(w[:, 0], w[:, 1])
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -602,16 +609,28 @@ def _lyapunov_rows(p: Params, r: float, t: float, y, v, flavour: str, threads=No
         # ... and the energy relative to rest on +β shows no trend down (a chatter approaching
         # the silent state has finite-time λ > 0 while its bounces die out): the slope of
         # ln E over the block ends is not significantly negative (t-statistic below −3).
-        x = np.arange(_LYAP_BLOCKS + 1, dtype=float) - _LYAP_BLOCKS / 2
-        fin = np.all(np.isfinite(lnE), axis=1)
-        le = np.where(fin[:, None], lnE, 0.0)
-        slope = (le - le.mean(axis=1, keepdims=True)) @ x / (x @ x)
-        res_ = le - le.mean(axis=1, keepdims=True) - slope[:, None] * x[None, :]
-        s_err = np.sqrt((res_ ** 2).sum(axis=1) / (_LYAP_BLOCKS - 1) / (x @ x))
-        falling = ~fin | (slope < -3 * s_err)
-        steady &= ~falling
+        slope, s_err, fin = _trend(lnE)
+        steady &= fin & ~(slope < -3 * s_err)
+        # ... and the spread of the strobe samples neither shrinks nor grows from block to
+        # block (a slow spiral onto a stable focus has finite-time λ > 0 from its shear
+        # while it winds in: issue 16, P(1,1,0) at r = 1).
+        slope, s_err, fin = _trend(lnS[:, 1:])
+        steady &= fin & ~(np.abs(slope) > 3 * s_err)
     lam = np.where(np.isnan(lam), -np.inf, lam)
     return lam, np.where(np.isfinite(se), se, np.inf), steady & np.isfinite(lam)
+
+
+def _trend(Z):
+    """Least-squares slope of each row of Z against its column index, its standard error
+    and whether the row is finite."""
+    k = Z.shape[1]
+    x = np.arange(k, dtype=float) - (k - 1) / 2
+    fin = np.all(np.isfinite(Z), axis=1)
+    z = np.where(fin[:, None], Z, 0.0)
+    zc = z - z.mean(axis=1, keepdims=True)
+    slope = zc @ x / (x @ x)
+    res = zc - slope[:, None] * x[None, :]
+    return slope, np.sqrt((res ** 2).sum(axis=1) / (k - 2) / (x @ x)), fin
 
 
 def _residuals(Hl, m_max):
@@ -817,8 +836,11 @@ def census_chunk(spec: dict, y0, v0) -> dict:
                 atts.append(Attractor(type="silent", points=np.array([[b, 0.0]])))
                 silent_j = len(atts) - 1
             label(rows, silent_j, "chatter, proven")
-            with np.errstate(all="ignore"):
-                ran[rows] = np.nanmin(Q["proof_t"][proof], axis=1) - t0
+            qt = Q["proof_t"][proof]
+            first = np.argmax(np.isfinite(qt), axis=1)  # the call (period) that proved it
+            ar = np.arange(rows.size)
+            ran[rows] = qt[ar, first] - t0
+            y[rows], v[rows] = Q["proof_y"][proof][ar, first], Q["proof_v"][proof][ar, first]
         bad = (status != 0) & ~proof
         if bad.any():  # the kernel stopped (stalled, Zeno, max events): undecided, with its periods
             live[li[bad]] = False
