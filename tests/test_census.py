@@ -213,16 +213,23 @@ def test_last_event_and_event_statistics():
     (counting the wall rule's impact at t0)."""
     _, _, Y, V = grid_starts(5, 4, (-0.12, 0.12), (-0.25, 0.25))
     spec = dict(delta=P3.delta, eps=P3.eps, beta=P3.beta, kappa=None, r=R3, t0=0.0, periods=400, m_max=6)
+    from gearrattle.census import HOW
     out = census_chunk(spec, Y, V)
     for i in range(Y.size):
-        tr = simulate(P3.delta, P3.eps, P3.beta, None, y0=Y[i], v0=V[i], t0=0.0, periods=out["periods"][i], r=R3)
+        # (A start proven to chatter onto +β ran up to and including the impact that proved it,
+        # at bounce speeds ~1e-5: there the census's restarts from strobe states every block
+        # (rounding) show as ~1e-7 in the time of the late bounces, ~1e-8 in their speeds.)
+        proven = out["how"][i] == HOW["chatter, proven"]
+        extra, rel, at = (1e-9, 1e-7, 1e-6) if proven else (0.0, 1e-9, 1e-7)
+        tr = simulate(P3.delta, P3.eps, P3.beta, None, y0=Y[i], v0=V[i], t0=0.0, periods=out["periods"][i] + extra,
+                      r=R3)
         bnd = [e for e in tr.events if e[1] in ("impact", "contact_entry", "contact_exit")]
         hits = [abs(float(e[3])) for e in bnd if e[1] != "contact_exit"]
         assert out["events"][i] == len(bnd) and out["hits"][i] == len(hits)
         assert out["speed_max"][i] == pytest.approx(max(hits), rel=1e-9)
-        assert out["speed_mean"][i] == pytest.approx(sum(hits) / len(hits), rel=1e-9)
+        assert out["speed_mean"][i] == pytest.approx(sum(hits) / len(hits), rel=rel)
         # (A silent start chatters onto +β: its last impact ends a Zeno sequence, ~1e-9 apart.)
-        assert out["last_event"][i] == pytest.approx(float(bnd[-1][0]), abs=1e-7)
+        assert out["last_event"][i] == pytest.approx(float(bnd[-1][0]), abs=at)
     quiet = census_chunk({**spec, "periods": 20}, np.array([0.12]), np.array([0.0]))  # resting on +β
     assert quiet["events"][0] == 0 and np.isnan(quiet["last_event"][0]) and np.isnan(quiet["speed_max"][0])
 
