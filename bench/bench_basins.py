@@ -115,17 +115,21 @@ def run_chatter(n=81, sub=9) -> list[dict]:
     idx = np.linspace(0, n - 1, sub).round().astype(int)
     sel = (idx[:, None] * n + idx[None, :]).ravel()
     spec = dict(**P16, r=1.0, t0=0.0, periods=default_budget(P16["delta"]), m_max=24, rtol=1e-7, attractors=seeds)
-    per = {}
+    per, ev, und = {}, {}, {}
     for proof in (True, False):
         t = time.perf_counter()
-        census_chunk({**spec, "chatter": proof}, Y[sel], V[sel])
+        o = census_chunk({**spec, "chatter": proof}, Y[sel], V[sel])
         per[proof] = (time.perf_counter() - t) / sel.size
+        ev[proof], und[proof] = float(o["events"].sum()), int(np.sum(o["code"] < 0))
     rows.append(dict(name=f"basins {n}² δ=2e-3 ε=4e-3 r=1 --workers 2 (s)", value=t_map, unit="s",
                      baseline=per[False] * N, ratio=per[False] * N / t_map,
                      target="≤ 10 s on 2 cores (issue 16); baseline: chatter stepped (proof off), "
                             f"{sub}² subgrid scaled"))
     rows.append(dict(name=f"  … {sub}² subgrid: proof off / proof on (s per start)", value=per[True], unit="s",
                      baseline=per[False], ratio=per[False] / per[True], target="chatter proven, not stepped"))
+    rows.append(dict(name=f"  … {sub}² subgrid: boundary events stepped, proof on (off: {und[False]} undecided)",
+                     value=ev[True], unit="", baseline=ev[False], ratio=ev[False] / max(ev[True], 1.0),
+                     target="(informational: the rest of the time is engine refinement)"))
     rows.append(dict(name=f"  … chaotic {frac.get('chaotic', 0.0):.4f}, undecided {res['undecided'] / N:.4f}",
                      value=res["undecided"] / N, unit="", baseline=None, ratio=None,
                      target="0 chaotic, undecided ≤ 1 %"))
