@@ -237,7 +237,7 @@ def model_options(p, *, kappa_default=None, need_beta=True, defaults=None):
     p.add_argument("--kappa", type=kappa_number("--kappa"), default=kappa_default,
                    help=(f"contact stiffness κ > δ²/8 of the PWL model, or inf for the impacting model (default "
                          f"{_sci(kappa_default)})" if kappa_default
-                         else "contact stiffness κ > δ²/8: the PWL model; inf or omitted: the impacting model"))
+                         else "contact stiffness κ > δ²/8: the PWL model; inf or omitted (default): the impacting model"))
 
 
 def kappa_number(name="--kappa"):
