@@ -130,9 +130,9 @@ def _wait_for_workers(proc, need, timeout=180.0):
 def test_killed_run_reports_one_line_and_leaves_no_process(tmp_path, name, how):
     proc, tag, stored, need = _start(tmp_path, name)
     try:
-        kids = _wait_for_workers(proc, need)
-        time.sleep(1.0)  # the workers are at work (their initializers have run)
-        assert all(k.is_running() for k in kids)
+        _wait_for_workers(proc, need)
+        time.sleep(1.0)  # the workers are at work (their initializers have run); a
+        # diagram's pool may already have ended its round: the tag finds any left
         if how == "SIGINT":
             os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C: the whole foreground group
         else:
