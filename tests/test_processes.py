@@ -33,7 +33,7 @@ BASINS = ["basins", "--delta", "2e-3", "--eps", "4e-3", "--beta", "1e-2", "--r",
           "--y-range", "-1e-2", "1e-2", "--v-range", "-0.1", "0.1", "--periods", "300", "--quiet"]
 DESIGN = ["design", "--inertia", "2", "--damping", "0.01", "--mesh-stiffness", "1e10", "--pitch-radius-mm", "100",
           "--rpm", "3000", "--ecc-x-um", "30", "--ecc-y-um", "40", "--ecc-phase-deg", "90", "--backlash-mm", "0.12",
-          "--periods", "2000", "--starts", "32"]
+          "--periods", "20000", "--starts", "64"]  # long enough to be killed once its workers exist
 DIAGRAM = ["diagram", "--delta", "1e-3", "--beta", "1e-2", "--param", "eps", "--from", "0.0122", "--to", "0.013",
            "--steps", "8", "--chunk", "1", "--families", "0", "--y0", "7.8e-3", "--v0", "2.2e-6"]
 
@@ -145,7 +145,8 @@ def test_killed_run_reports_one_line_and_leaves_no_process(tmp_path, name, how):
     err = err.decode()
     assert proc.returncode == (130 if how == "SIGINT" else 143), err
     assert "Traceback" not in err and "Error" not in err, err
-    lines = err.strip().splitlines()
+    # design announces its run-time estimate before the work; the interrupt adds one line
+    lines = [x for x in err.strip().splitlines() if not x.startswith("design: estimate:")]
     assert len(lines) == 1 and "interrupted" in lines[0], err
     if stored:
         assert "rerun with the same --store to resume" in lines[0]

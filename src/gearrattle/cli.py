@@ -728,6 +728,9 @@ def _main(argv=None) -> int:
         ap.print_help()
         return 2
     from .errors import GearRattleError
+    store = sys.modules.get("gearrattle.store")
+    if store is not None:  # an earlier in-process command's stores are not this one's
+        store.OPENED.clear()
     try:
         if getattr(a, "scheduler", None):
             from .executor import require_cluster
