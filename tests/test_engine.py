@@ -227,3 +227,17 @@ def test_cli_simulate_refine_json(capsys):
 def test_cli_bad_input_exits_2(capsys, args, says):
     code, out, err = _cli(capsys, *args)
     assert code == 2 and out == "" and says in err and len(err.strip().splitlines()) == 1
+
+
+def test_float_newton_reads_the_parameters_as_floats():
+    """The float64 Newton of engine._root runs on binary64 parameters: with the decimal
+    mpf reading leaking into it, every residual ran at mpmath speed (the census's
+    refinements took 2-3x longer) while still giving the same roots."""
+    from gearrattle import engine
+    from gearrattle.params import Params
+    for kappa in (None, 1e8):
+        sh = engine.Shooting((1,), 1, Params(delta=5e-5, eps=1e-4, beta=6e-4, kappa=kappa))
+        vals = [v for v in sh._p(engine.FLOAT) if v is not None] + [sh._r(engine.FLOAT)]
+        assert len(vals) >= 4 and all(type(v) is float for v in vals), vals
+        # the exact solves keep the decimals typed
+        assert all(not isinstance(v, float) for v in sh._p(mpmath.mp) if v is not None)

@@ -143,13 +143,14 @@ class Shooting:
 
     def _p(self, ctx):
         p = self.params
-        # mpmath: the parameters as typed (decimal), as every exact computation reads them.
-        conv = ctx.mpf if ctx is mpmath.fp else decimal_mpf
+        # mpmath: the parameters as typed (decimal), as every exact computation reads them;
+        # the float contexts (mpmath.fp, the float64 Newton's FLOAT) their binary64 values.
+        conv = ctx.mpf if ctx is mpmath.fp or ctx is FLOAT else decimal_mpf
         k = None if p.kappa is None else conv(p.kappa)
         return conv(p.delta), conv(p.eps), conv(p.beta), k
 
     def _r(self, ctx):
-        return ctx.mpf(self.r) if ctx is mpmath.fp else decimal_mpf(self.r)
+        return ctx.mpf(self.r) if ctx is mpmath.fp or ctx is FLOAT else decimal_mpf(self.r)
 
     @staticmethod
     def _flows(ctx):
