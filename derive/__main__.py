@@ -47,35 +47,15 @@ def _build(name: str):
     return name, [m.name for m in b.modules], files, b.report, b.errata, time.perf_counter() - t0
 
 
-def _die_with_parent():
-    """Linux: be killed when the parent ends, even by SIGKILL (prctl PR_SET_PDEATHSIG);
-    elsewhere a daemon thread polls the parent's id."""
-    ppid = os.getppid()
-    armed = False
-    if sys.platform.startswith("linux"):
-        try:
-            import ctypes
-            armed = ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL), 0, 0, 0) == 0
-        except (OSError, AttributeError):
-            armed = False
-    if not armed:
-        import threading
-
-        def watch():
-            while os.getppid() == ppid:
-                time.sleep(0.5)
-            os._exit(1)
-        threading.Thread(target=watch, daemon=True).start()
-    if os.getppid() != ppid:
-        os._exit(1)
-
-
 def _worker_init():
     """Pool initializer: Ctrl-C is the parent's to report, SIGTERM (Pool.terminate) ends
     a worker at once, and a worker dies with the parent."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    _die_with_parent()
+    # The runtime's one way of tying a worker to its parent (derive runs in the project's
+    # venv, where gearrattle is installed; executor imports nothing heavy).
+    from gearrattle.executor import die_with_parent
+    die_with_parent()
 
 
 class _Terminated(KeyboardInterrupt):
