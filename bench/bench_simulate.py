@@ -132,7 +132,7 @@ def run() -> list[dict]:
                         f"fresh process (ran the {dp['flavour']} kernel)"),
             dict(name=f"simulate_{label}_fig17_200p_time_default_first_call", value=dp["first"], unit="s",
                  baseline=t_sc, ratio=t_sc / dp["first"],
-                 target="the first call of a process (may pay numba's on-disk cache load once)"),
+                 target="the first call of a process (interpreted: a one-off run does not pay numba's load)"),
         ]
         for flavour, suffix in (("python", ""), ("compiled", "_compiled")):
             def one(flavour=flavour):

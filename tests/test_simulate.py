@@ -344,7 +344,8 @@ def test_kernel_flavour_of_a_run(monkeypatch):
     monkeypatch.delenv("GEARRATTLE_KERNEL", raising=False)
     # simulate()'s own module's rule (a test elsewhere may have re-imported gearrattle): see
     # test_simulate_default_path_is_compiled_from_the_second_call.
-    assert simulate(periods=2)._kernel[0].name == simulate.__globals__["float_flavour"](2, warm=True)
+    expected = simulate.__globals__["float_flavour"](2, warm=True)  # before the call: a call counts
+    assert simulate(periods=2)._kernel[0].name == expected
     assert float_flavour(2) == "python"  # short runs outside simulate(): interpreted
     assert float_flavour(COMPILED_FROM_PERIODS) == ("compiled" if numba_available() else "python")
     assert simulate(periods=2, precision=20)._kernel[0].name == "mpmath"
@@ -357,8 +358,7 @@ def test_kernel_flavour_of_a_run(monkeypatch):
 
 def test_simulate_default_path_is_compiled_from_the_second_call():
     """issue 16: simulate() runs on the compiled kernel from its second call in a process on
-    (its first call too where that costs no compilation: numba's on-disk cache, or the kernel
-    already loaded), and the two float64 flavours give the same digits, so which one ran
+    (its first call too where the compiled kernel is already loaded), and the two float64 flavours give the same digits, so which one ran
     does not change an answer. In a fresh process, so nothing here has loaded numba."""
     import json
     import os
@@ -369,7 +369,7 @@ def test_simulate_default_path_is_compiled_from_the_second_call():
     from gearrattle.simulation import _simulate
     if not numba_available():
         pytest.skip("numba is not installed: simulate() has only the interpreted kernel")
-    code = ("import json; from gearrattle.simulation import simulate, compiled_is_cheap; cheap = compiled_is_cheap(); "
+    code = ("import json; from gearrattle.simulation import simulate, kernel_loaded; cheap = kernel_loaded(); "
             "a = simulate(periods=20); b = simulate(periods=20); c = simulate(kappa=None, periods=20); "
             "print(json.dumps([cheap, a._kernel[0].name, b._kernel[0].name, c._kernel[0].name, "
             "list(a.final), list(b.final)]))")

@@ -247,9 +247,9 @@ def simulate(delta: float = FIG17["delta"], eps: float = FIG17["eps"], beta: flo
     samples (t, y, y') on a uniform grid plus every event in ``.dense``.
     ``precision``: decimal digits for the kernel's mpmath flavour (the same algorithm on
     the ``model_mpmath`` flows); None runs float64 (``model_math``): compiled when numba
-    is installed and the run is long, or the compiled kernel costs no compilation (loaded
-    in this process, or in numba's on-disk cache), or from the second call in a process
-    on (:func:`float_flavour` with ``warm``); interpreted otherwise. The two float64
+    is installed and the run is long, or the compiled kernel is loaded in this process, or
+    from the second call in a process on (:func:`float_flavour` with ``warm``); interpreted
+    otherwise. The two float64
     flavours are one algorithm on the same flows and give the same digits.
     """
     if v0 is None:
@@ -280,11 +280,11 @@ def float_flavour(periods: float, *, warm: bool = False) -> str:
     """The kernel flavour of a float64 run of ``periods`` periods: $GEARRATTLE_KERNEL
     (compiled | python) when set; else "compiled" when numba is installed and
     ``periods`` ≥ :data:`COMPILED_FROM_PERIODS`; else "python" — except with ``warm``
-    (the Python API's :func:`simulate`), where a short run is compiled too once that is
-    cheap or pays off: the compiled kernel is loaded in this process or cached on disk
-    (a load, no compilation), or simulate() was called before in this process (a caller
-    that makes many runs: the first compiled one may compile it once). Why not always:
-    a one-off short run (a CLI call) would pay ≈ 1 s of numba's load for milliseconds."""
+    (the Python API's :func:`simulate`), where a short run is compiled too once that pays
+    off: the compiled kernel is already loaded in this process, or simulate() was called
+    before in this process (a caller that makes many runs; its second run pays numba's
+    cache load, or the compilation, once). Why not always: a one-off short run (a CLI
+    call) would pay ≈ 1 s of numba's load for milliseconds."""
     import os
 
     from .kernel import default_flavour
@@ -295,41 +295,15 @@ def float_flavour(periods: float, *, warm: bool = False) -> str:
         return "python"
     if float(periods) >= COMPILED_FROM_PERIODS:
         return "compiled"
-    if warm and (_FLOAT_CALLS[0] > 0 or compiled_is_cheap()):
+    if warm and (_FLOAT_CALLS[0] > 0 or kernel_loaded()):
         return "compiled"
     return "python"
 
 
-def compiled_is_cheap() -> bool:
-    """Whether the compiled kernel needs no compilation here: already loaded in this process,
-    or in numba's on-disk cache with the stamp of the kernel's source as it is now (what
-    numba itself checks before it reuses a cached kernel). Never imports numba."""
-    import glob
-    import hashlib
-    import os
-    import pickle
-
+def kernel_loaded() -> bool:
+    """Whether the compiled kernel is already loaded in this process (no load to pay)."""
     from . import kernel
-
-    if kernel._COMPILED:
-        return True
-    try:
-        src = os.path.abspath(kernel.__file__)
-        folder = os.path.dirname(src)
-        # numba's cache locator for a user-given cache folder: <folder name>_<sha1 of its path>.
-        sub = f"{os.path.basename(folder)}_{hashlib.sha1(folder.encode()).hexdigest()}"
-        # The source stamp numba compares: a hash of the file (numba ≥ 0.60), else (mtime, size).
-        with open(src, "rb") as f:
-            stamps = (hashlib.sha256(f.read()).digest(), (os.stat(src).st_mtime, os.stat(src).st_size))
-        for index in glob.glob(os.path.join(kernel._cache_dir(), sub, "kernel._loop_serial-*.nbi")):
-            with open(index, "rb") as f:
-                pickle.load(f)  # numba's version
-                cached_stamp, _ = pickle.loads(f.read())
-            if any(cached_stamp == st for st in stamps):
-                return True
-    except (OSError, ValueError, TypeError, pickle.UnpicklingError, EOFError):
-        pass
-    return False
+    return bool(kernel._COMPILED)
 
 
 def _simulate(delta, eps, beta, kappa, y0, v0, t0, periods, r, dense, precision, max_events,
